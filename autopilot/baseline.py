@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from autopilot.controller import _build, _check_ranges, _load_section
+from autopilot.guidance import GuidanceParams
 from autopilot.types import ControlOutput, GuidanceOutput, NavState
 
 _TWO_PI = 2.0 * math.pi
@@ -53,7 +54,6 @@ class BaselineControllerParams:
     sail_angle_ideal: float = _deg(25.0)  # rad, [0, 90 deg]; SAIL_ANGLE_IDEAL, ArduPilot default 25
     # --- heel limiter (SAIL_HEEL_MAX and ATC_SAIL_*; ArduPilot defaults)
     heel_control: bool = True             # bool; ArduPilot always runs it when sailing
-    heel_max: float = _deg(15.0)          # rad, [0, 90 deg]; SAIL_HEEL_MAX, ArduPilot default 15
     heel_p: float = 1.0                   # 1/rad (fraction of sheet range), [0, 10]; ATC_SAIL_P
     heel_i: float = 0.1                   # 1/(rad s), [0, 10]; ATC_SAIL_I
     heel_d: float = 0.0                   # s/rad, [0, 10]; ATC_SAIL_D
@@ -96,7 +96,6 @@ BASELINE_PARAMETERS: tuple = (
     ("SAIL_ANGLE_MAX", "sail_angle_max", "deg", _D, 0.0, 90.0),
     ("SAIL_ANGLE_IDEAL", "sail_angle_ideal", "deg", _D, 0.0, 90.0),
     ("SAIL_HEEL_CTRL", "heel_control", "bool", 1.0, 0.0, 1.0),
-    ("SAIL_HEEL_MAX", "heel_max", "deg", _D, 0.0, 90.0),
     ("ATC_SAIL_P", "heel_p", "1/rad", 1.0, 0.0, 10.0),
     ("ATC_SAIL_I", "heel_i", "1/(rad s)", 1.0, 0.0, 10.0),
     ("ATC_SAIL_D", "heel_d", "s/rad", 1.0, 0.0, 10.0),
@@ -185,9 +184,14 @@ class BaselineController:
     #: run's mean speed for this controller.
     REGULATES_SPEED = False
 
-    def __init__(self, params: BaselineControllerParams | None = None):
+    def __init__(self, params: BaselineControllerParams | None = None, guidance_params=None):
         self.params = params or BaselineControllerParams()
         self.params.validate()
+        # SAIL_HEEL_MAX is shared by both controllers and owned by the guidance's parameters
+        # (autopilot.guidance.GuidanceParams.heel_max), as the no-go angle is.
+        if guidance_params is None:
+            guidance_params = GuidanceParams()
+        self.heel_max = guidance_params.heel_max
         self.steering = _HeadingRateSteering(self.params)
         self.reset()
 
@@ -228,7 +232,7 @@ class BaselineController:
         offset = 0.0
         if p.heel_control:
             # PID on (heel_max - |heel|): P and I kept <= 0, output negated -> only eases.
-            error = p.heel_max - abs(heel)
+            error = self.heel_max - abs(heel)
             self.heel_integrator += p.heel_i * error * dt
             if self.heel_integrator > 0.0:
                 self.heel_integrator = 0.0
@@ -256,7 +260,7 @@ class BaselineController:
         ----------
         nav : NavState
         guidance : GuidanceOutput
-            Only ``heading_ref`` is used.
+            Only ``heading_ref`` and ``sail_ease`` are used.
         dt : float
             Control period, s (values <= 0 are treated as 1 ms).
 
@@ -276,6 +280,10 @@ class BaselineController:
         rudder, desired_rate, heading_error, steer = self.steering.step(
             nav.heading, guidance.heading_ref, nav.yaw_rate, dt)
         sheet, base, heel_offset = self.sail_trim(nav.apparent_wind_angle, nav.heel, dt)
+        ease = guidance.sail_ease
+        if ease > 0.0:
+            # Seamanship (irons): ease the sheet toward fully out (autopilot.seamanship).
+            sheet += (ease if ease < 1.0 else 1.0) * (self.params.sail_angle_max - sheet)
         alpha_aw = -math.remainder(nav.apparent_wind_angle, _TWO_PI)   # model convention
         boom = min(sheet, abs(alpha_aw))
         sail_angle = boom if alpha_aw >= 0.0 else -boom

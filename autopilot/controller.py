@@ -78,7 +78,7 @@ from typing import Any, Mapping
 
 import yaml
 
-from autopilot.fuzzy import FuzzyBasis, FuzzyBasisParams
+from autopilot.fuzzy import ENVELOPE_LOWER, ENVELOPE_UPPER, FuzzyBasis, FuzzyBasisParams
 # Eq. (31) as intended (note 4) and psi_rsat of Eq. (35), shared with the guidance.
 from autopilot.guidance import (GuidanceParams, saturate_apparent_wind_angle,
                                 saturated_heading_error)
@@ -95,6 +95,13 @@ SPEED_REGIMES = ("max_drive", "paper_literal")
 
 _PI = math.pi
 _HALF_PI = 0.5 * math.pi
+# Eq. (30) online: reference points of sail_gain_nominal / rudder_gain_nominal, and the least
+# apparent wind and boat speed used in it (below them the nominal gain is held: 1/g would blow up
+# in a calm or at rest, where no sheet or rudder angle can produce force anyway).
+_GAIN_REF_AWS = 9.0        # m/s, U_aw of sail_gain_nominal
+_GAIN_REF_SPEED = 4.0      # m/s, U_ar of rudder_gain_nominal
+_GAIN_MIN_AWS = 2.0        # m/s
+_GAIN_MIN_SPEED = 1.0      # m/s
 _TWO_PI = 2.0 * math.pi
 
 
@@ -250,6 +257,9 @@ class PaperControllerParams:
     # --- adaptive laws (42), mass-normalised (see module docstring)
     sail_gain_nominal: float = 8262.0     # N, [1, 1e7]; g_u (30) at U_aw = 9 m/s, beta_ws = 90 deg
     rudder_gain_nominal: float = 78670.8  # N m, [1, 1e8]; g_r (30) at U_ar = 4 m/s; lambda(0) = 1/g
+    gain_filter_tau: float = 10.0     # s, [0, 120]; low-pass of the online g_u, g_r of (30)
+    online_gains: bool = True         # research switch: Eq. (30) online from the measured
+    #                                   apparent wind (31) and boat speed (False: the constants)
     gamma_u: float = 1.02             # -, [0, 100]; Gamma_gu, (52)
     gamma_r: float = 1.03             # -, [0, 100]; Gamma_gr, (52)
     sigma_u: float = 0.05             # -, [0, 100]; sigma_u, (52)
@@ -260,12 +270,18 @@ class PaperControllerParams:
     rudder_max: float = _deg(35.0)    # rad, [1, 90] deg; rudder end stop (sitl rudder servo)
     sheet_max: float = _deg(90.0)     # rad, [1, 90] deg; largest sheet (sitl sail servo)
     lift_blend: float = 0.15          # -, [0, 1]; C_L width of the blend to max drive (note 7)
+    # --- heel limit (not in the paper; the limit itself is SAIL_HEEL_MAX, shared)
+    heel_p: float = 3.0               # 1/rad, [0, 20]; attack fraction cut per rad over the limit
+    heel_i: float = 1.0               # 1/(rad s), [0, 20]; its integral rate
+    heel_filter_tau: float = 3.0      # s, [0, 30]; low-pass of the heel the limit acts on
     # --- measurement conditioning (not in the paper; exact first-order low-pass filters)
     awa_filter_tau: float = 0.0       # s, [0, 30]; apparent wind angle for the sail (0 = none)
     surge_filter_tau: float = 0.5     # s, [0, 30]; surge speed in u_e (0 = none)
     yaw_rate_filter_tau: float = 0.0  # s, [0, 10]; yaw rate in r_e (0 = none)
     # --- fuzzy basis (8)-(12), note 14
-    fuzzy_width_spacings: float = 2.0  # rule spacings, [0.25, 10]; Gaussian width z_i
+    fuzzy_width_spacings: float = 0.3  # rule spacings, [0.25, 10]; Gaussian width z_i
+    fuzzy_layout: str = "envelope"    # research switch: "envelope" (rules spread through the
+    #                                   sailing envelope) or "diagonal" (the first version)
     # --- lift fits (6) and maximum-drive trim, from tools.fit_lift
     lift: LiftFit = field(default_factory=_packaged_lift_fit)
 
@@ -297,6 +313,9 @@ class PaperControllerParams:
     def validate(self) -> None:
         """Raise ``ValueError`` when a value is outside its documented range."""
         _check_ranges(self, PAPER_PARAMETERS)
+        if self.fuzzy_layout not in ("envelope", "diagonal"):
+            raise ValueError(f"fuzzy_layout must be 'envelope' or 'diagonal', got "
+                             f"{self.fuzzy_layout!r}")
         if self.speed_regime not in SPEED_REGIMES:
             raise ValueError(f"speed_regime must be one of {SPEED_REGIMES}, got {self.speed_regime!r}")
         self.lift.validate()
@@ -338,11 +357,18 @@ PAPER_PARAMETERS: tuple = (
     ("FDSC_RUD_MAX", "rudder_max", "deg", _D, 1.0, 90.0),
     ("FDSC_SHEET_MAX", "sheet_max", "deg", _D, 1.0, 90.0),
     ("FDSC_LIFT_BLND", "lift_blend", "-", 1.0, 0.0, 1.0),
+    ("FDSC_G_TAU", "gain_filter_tau", "s", 1.0, 0.0, 120.0),
+    ("FDSC_HEEL_P", "heel_p", "1/rad", 1.0, 0.0, 20.0),
+    ("FDSC_HEEL_I", "heel_i", "1/(rad s)", 1.0, 0.0, 20.0),
+    ("FDSC_HEEL_TAU", "heel_filter_tau", "s", 1.0, 0.0, 30.0),
     ("FDSC_FZ_WIDTH", "fuzzy_width_spacings", "spacings", 1.0, 0.25, 10.0),
     ("FDSC_AWA_TAU", "awa_filter_tau", "s", 1.0, 0.0, 30.0),
     ("FDSC_U_TAU", "surge_filter_tau", "s", 1.0, 0.0, 30.0),
     ("FDSC_R_TAU", "yaw_rate_filter_tau", "s", 1.0, 0.0, 10.0),
 )
+#: Fields that choose a variant of the method for studies (ablations), set in gains files and
+#: scenarios, not exposed to the ground station as vehicle parameters.
+RESEARCH_SWITCHES = ("fuzzy_layout", "online_gains")
 PAPER_PARAMETER_NAMES: dict = {row[0]: (row[1], row[3]) for row in PAPER_PARAMETERS}
 """name -> (field, scale): field value = protocol value * scale."""
 
@@ -462,7 +488,17 @@ class PaperController:
         self._k_x = shared.along_track_gain
         self._theta_max = shared.no_go_angle
         self._vartheta_max = shared.dead_run_angle
-        self.basis = FuzzyBasis(FuzzyBasisParams(width_in_spacings=p.fuzzy_width_spacings))
+        self._heel_max = shared.heel_max                     # SAIL_HEEL_MAX, both controllers
+        if p.fuzzy_layout == "envelope":
+            # The rules spread through the yacht's sailing envelope (the paper's box,
+            # u in [-5, 15] m/s etc., is 3-5 times wider than anything this yacht does, and along
+            # its diagonal ||theta|| was a constant 0.531 over every campaign).
+            basis_params = FuzzyBasisParams(lower=ENVELOPE_LOWER, upper=ENVELOPE_UPPER,
+                                            width_in_spacings=p.fuzzy_width_spacings,
+                                            layout="envelope")
+        else:
+            basis_params = FuzzyBasisParams(width_in_spacings=p.fuzzy_width_spacings)
+        self.basis = FuzzyBasis(basis_params)
         lift = p.lift
         # Pre-stall branch of the fit (6): the rising pieces from alpha_s = 0 up to the peak.
         rising = []
@@ -491,6 +527,10 @@ class PaperController:
         p = self.params
         self.lambda_gu = p.lambda_gu0      # 1/N, estimate of 1/g_u
         self.lambda_gr = p.lambda_gr0      # 1/(N m), estimate of 1/g_r
+        self.gain_ratio_u = 1.0            # lambda_gu / (1/g_u nominal of (30)), adapted by (42)
+        self.gain_ratio_r = 1.0            # lambda_gr / (1/g_r nominal of (30))
+        self.nominal_gu = p.sail_gain_nominal     # g_u of (30) this step, N
+        self.nominal_gr = p.rudder_gain_nominal   # g_r of (30) this step, N m
         self.beta_u = None                 # DSC filter states (33), m/s and rad/s
         self.beta_r = None
         self._last_side = 1.0              # tack of the last valid apparent wind (+ = from port)
@@ -501,6 +541,8 @@ class PaperController:
         self.speed_integral = 0.0          # k_iu * int (u_d* - U cos(.)) dt, m/s (note 7)
         self._speed_deficit = 0.0          # u_d* - U cos(psi - psi_r + beta_s), m/s (note 7)
         self._sail_at_max_drive = False    # last step's sail saturation (for the integral)
+        self._heel_integral = 0.0          # I part of the heel limit, fraction of attack
+        self._heel_filtered = None         # low-passed heel for the limit, rad
         self._sail_luffing = False
         self._last_output = ControlOutput(0.0, 0.0, 0.0, {})
 
@@ -724,6 +766,29 @@ class PaperController:
         phi_u = 1.0 + xi_u + theta_norm
         phi_r = 1.0 + xi_r + theta_norm
 
+        # (30) online with (31): the nominal gains from the measured apparent wind speed, the
+        # saturated apparent wind angle beta_ws (which keeps g_u > 0, Remark 4) and the boat
+        # speed (U_ar ~ U, no wake: beta_wr = 0 as the paper takes it). Their inverses are the
+        # anchors of the adaptive laws (42): lambda = ratio / g(t), ratio adapted.
+        if p.online_gains:
+            aws = nav.apparent_wind_speed
+            aws = aws if aws > _GAIN_MIN_AWS else _GAIN_MIN_AWS
+            boat_speed = math.hypot(u, v)
+            boat_speed = boat_speed if boat_speed > _GAIN_MIN_SPEED else _GAIN_MIN_SPEED
+            g_u_now = p.sail_gain_nominal * (aws / _GAIN_REF_AWS) ** 2 * abs(math.sin(beta_ws))
+            g_r_now = p.rudder_gain_nominal * (boat_speed / _GAIN_REF_SPEED) ** 2
+            # Low-passed over gain_filter_tau: the loop gain should follow the wind and the
+            # boat's speed, not the wave-period swing of the masthead vane and log (unfiltered,
+            # the sheet's MTV doubled on the comparative leg).
+            if first_step or p.gain_filter_tau <= 0.0:
+                self.nominal_gu, self.nominal_gr = g_u_now, g_r_now
+            else:
+                k = 1.0 - exp(-dt / p.gain_filter_tau)
+                self.nominal_gu += k * (g_u_now - self.nominal_gu)
+                self.nominal_gr += k * (g_r_now - self.nominal_gr)
+        self.lambda_gu = self.gain_ratio_u / self.nominal_gu
+        self.lambda_gr = self.gain_ratio_r / self.nominal_gr
+
         # (41) in the mass-carrying form of (40) (note 8): alpha_N in N, alpha_M in N m.
         m_u = p.mass_surge
         m_r = p.inertia_yaw
@@ -750,13 +815,26 @@ class PaperController:
 
         # (41), sail: pre-stall inverse of the refitted (6), bounds of the speed regime (note 7).
         attack, sail_high, sail_low = self.sail_attack_command(lift_demand, abs_awa)
+        # Heel limit (SAIL_HEEL_MAX, not in the paper): a PI on |phi| - heel_max takes a fraction
+        # of the attack angle away (easing only). The speed regulator then sees a saturated sail
+        # (no integral or adaptive wind-up while the heel, not the law, sets the trim).
+        heel_cut = self._heel_cut(phi, dt)
+        if heel_cut > 0.0:
+            reduced = attack * (1.0 - heel_cut)
+            if reduced < attack:
+                attack = reduced
+                sail_high = True
         self._sail_at_max_drive = sail_high
         self._sail_luffing = sail_low
         boom = abs_awa - attack
         if boom < 0.0:
             boom = 0.0
         sheet = boom if boom < p.sheet_max else p.sheet_max
-        sail_angle = side * sheet
+        ease = guidance.sail_ease
+        if ease > 0.0:
+            # Seamanship (irons, autopilot.seamanship): the sheet goes out toward fully eased.
+            sheet += (ease if ease < 1.0 else 1.0) * (p.sheet_max - sheet)
+        sail_angle = side * (sheet if sheet < abs_awa else abs_awa)
 
         # (41), rudder: |u_dr| <= eps1, delta_r = arcsin(u_dr / eps1) / eps2, |delta_r| <= max.
         eps1 = p.lift.rudder_eps1
@@ -786,10 +864,21 @@ class PaperController:
         forcing_r = alpha_m * r_e / m_r
         if forcing_r > 0.0 and rudder_saturated:
             forcing_r = 0.0
-        self.lambda_gu = self._adapt(self.lambda_gu, p.lambda_gu0, m_u, p.gamma_u, p.sigma_u,
+        if guidance.recovery != "sailing":
+            # Irons recovery: the sheet is eased and the boat may go astern (the helm is then
+            # reversed by the core); nothing here measures g_u or g_r, so (42) holds still.
+            forcing_u = forcing_r = 0.0
+        # Anchored on this step's nominal 1/g of (30): sigma pulls lambda toward it (so the
+        # estimate falls when the wind rises, and rises when it falls), the printed forcing
+        # alpha e pushes it up where the loop lags; projection on the ratio.
+        lam0_u = 1.0 / self.nominal_gu
+        lam0_r = 1.0 / self.nominal_gr
+        self.lambda_gu = self._adapt(self.lambda_gu, lam0_u, m_u, p.gamma_u, p.sigma_u,
                                      forcing_u, dt, p.lambda_min_ratio, p.lambda_max_ratio)
-        self.lambda_gr = self._adapt(self.lambda_gr, p.lambda_gr0, m_r, p.gamma_r, p.sigma_r,
+        self.lambda_gr = self._adapt(self.lambda_gr, lam0_r, m_r, p.gamma_r, p.sigma_r,
                                      forcing_r, dt, p.lambda_min_ratio, p.lambda_max_ratio)
+        self.gain_ratio_u = self.lambda_gu * self.nominal_gu
+        self.gain_ratio_r = self.lambda_gr * self.nominal_gr
 
         signals = {
             "alpha_u": alpha_u, "alpha_r": alpha_r, "beta_u": beta_u_next, "beta_r": beta_r_next,
@@ -799,12 +888,37 @@ class PaperController:
             "beta_ws": beta_ws, "theta_norm": theta_norm, "phi_u": phi_u, "phi_r": phi_r,
             "alpha_N": alpha_n, "alpha_M": alpha_m, "u_ds": lift_demand, "u_dr": yaw_demand,
             "u_dr_applied": ratio * eps1, "lambda_gu": self.lambda_gu, "lambda_gr": self.lambda_gr,
+            "g_u_nominal": self.nominal_gu, "g_r_nominal": self.nominal_gr,
+            "gain_ratio_u": self.gain_ratio_u, "gain_ratio_r": self.gain_ratio_r,
             "sail_attack": attack, "sail_sat": 1.0 if (sail_high or sail_low) else 0.0,
             "rudder_sat": 1.0 if rudder_saturated else 0.0,
         }
         out = ControlOutput(rudder, sheet, sail_angle, signals)
         self._last_output = out
         return out
+
+    def _heel_cut(self, heel: float, dt: float) -> float:
+        """Fraction of the attack angle the heel limit takes away, in [0, 1].
+
+        PI on e = |phi| - heel_max (rad): cut = heel_p e + I, I += heel_i e dt kept in [0, 1];
+        only positive cuts (the limiter never sheets in).
+        """
+        p = self.params
+        # The mean heel, not the wave roll (+-8 deg at sea state 5, +-13 at 6, which no sheet can
+        # follow): low-passed over heel_filter_tau.
+        if self._heel_filtered is None or p.heel_filter_tau <= 0.0:
+            self._heel_filtered = heel
+        else:
+            self._heel_filtered += (1.0 - math.exp(-dt / p.heel_filter_tau)) * (
+                heel - self._heel_filtered)
+        error = abs(self._heel_filtered) - self._heel_max
+        self._heel_integral += p.heel_i * error * dt
+        if self._heel_integral < 0.0:
+            self._heel_integral = 0.0
+        elif self._heel_integral > 1.0:
+            self._heel_integral = 1.0
+        cut = p.heel_p * error + self._heel_integral
+        return 0.0 if cut < 0.0 else (1.0 if cut > 1.0 else cut)
 
     @staticmethod
     def _adapt(lam: float, lam0: float, mass: float, gamma: float, sigma: float,

@@ -43,6 +43,10 @@ from autopilot.types import ControlOutput, GuidanceOutput, NavState
 CONTROLLERS = ("paper", "baseline")
 
 _SAFE_MODES = (Mode.HOLD,)
+#: Surge speed astern beyond which the helm is reversed in an irons recovery, m/s.
+_ASTERN_SPEED = 0.2
+#: Guidance events the core passes on as they are (the process says each by STATUSTEXT).
+_FORWARDED_EVENTS = ("tack", "gybe", "irons", "irons_recovered", "tack_failed")
 _GUIDED_MODES = (Mode.AUTO, Mode.RTL, Mode.LOITER)
 
 
@@ -126,7 +130,8 @@ class AutopilotCore:
             return (CompositeILOS(guidance_params),
                     PaperController(PaperControllerParams.from_dict(gains or {}), guidance_params))
         return (BaselineGuidance(guidance_params),
-                BaselineController(BaselineControllerParams.from_dict(gains or {})))
+                BaselineController(BaselineControllerParams.from_dict(gains or {}),
+                                   guidance_params))
 
     def reconfigure(self, guidance=None, gains=None, **core_values):
         """Apply changed parameters now: rebuild the guidance and the controller (the current
@@ -338,13 +343,24 @@ class AutopilotCore:
                     self.events.append(f"waypoint_reached:{seq}")
                     nxt = self.runner.next_seq_after(seq)
                     self.runner.current_seq = nxt if nxt is not None else seq
-            elif ev in ("tack", "gybe"):
+            elif ev in _FORWARDED_EVENTS:
                 self.events.append(ev)
         if 0 <= g.target_index < len(seg.seqs) and seg.seqs[g.target_index] is not None:
             self.runner.current_seq = seg.seqs[g.target_index]   # MISSION_CURRENT: the target
         if g.mission_complete:
             return self._end_segment(seg, nav, dt, t)
-        return self.controller.step(nav, g, dt)
+        return self._control(nav, g, dt)
+
+    def _control(self, nav, g, dt):
+        """The controller's step on the guidance output, with the helm reversed when the boat
+        goes astern during an irons recovery (docs/seamanship.md): the flow then meets the rudder
+        from behind and its yaw moment changes sign, as every helmsman knows (and the plant
+        reproduces: with the rudder to port at -0.6 m/s the bow swings to starboard)."""
+        out = self.controller.step(nav, g, dt)
+        if g.recovery != "sailing" and nav.surge < -_ASTERN_SPEED:
+            out.rudder = -out.rudder
+            out.signals["helm_reversed"] = 1.0
+        return out
 
     def _end_segment(self, seg, nav, dt, t):
         if seg.end == "hold":
@@ -382,9 +398,9 @@ class AutopilotCore:
         g = self._follow(("rtl", self._rtl_start), [self._rtl_start, (0.0, 0.0)],
                          self.config.default_speed_mps, nav, dt)
         for ev in g.events:
-            if ev in ("tack", "gybe"):
+            if ev in _FORWARDED_EVENTS:
                 self.events.append(ev)
-        return self.controller.step(nav, g, dt)
+        return self._control(nav, g, dt)
 
     def _loiter(self, nav, dt, t):
         pn, pe = self.loiter_point
@@ -400,7 +416,7 @@ class AutopilotCore:
         g = self._follow(("loiter", self._loiter_start, self.loiter_point),
                          [self._loiter_start, self.loiter_point], self.config.default_speed_mps,
                          nav, dt)
-        return self.controller.step(nav, g, dt)
+        return self._control(nav, g, dt)
 
     def step(self, time_s: float) -> ControlOutput:
         """Run one control period at time ``time_s`` (s) and return the actuator commands."""

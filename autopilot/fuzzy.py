@@ -39,6 +39,40 @@ PAPER_UPPER = (15.0, 2.5, 1.5, 0.8)      # m/s, m/s, rad/s, rad/s
 PAPER_N_RULES = 21                       # paper Section 5, "N = 21" for both f_u and f_r
 
 
+#: The sailing envelope of the 12 m yacht over which the "envelope" layout spreads the rules, in
+#: the order of v = [u, v, p, r]: surge from slightly astern (irons) to above the top speed,
+#: sway within the leeway and the wave-driven drift, roll and yaw rates of a seaway and a tack
+#: (closed-loop campaigns: |p| < 0.4 rad/s at sea state 6, |r| < 0.2 rad/s in tacks).
+ENVELOPE_LOWER = (-1.0, -1.5, -0.5, -0.3)   # m/s, m/s, rad/s, rad/s
+ENVELOPE_UPPER = (7.0, 1.5, 0.5, 0.3)       # m/s, m/s, rad/s, rad/s
+LAYOUTS = ("diagonal", "envelope")
+
+
+def _radical_inverse(index: int, base: int) -> float:
+    """Van der Corput radical inverse of ``index`` in ``base``, in [0, 1)."""
+    value, scale = 0.0, 1.0 / base
+    while index > 0:
+        index, digit = divmod(index, base)
+        value += digit * scale
+        scale /= base
+    return value
+
+
+def envelope_centres(n_rules: int, lower, upper) -> tuple:
+    """Rule centres spread through the box [lower, upper] of the four inputs: the first
+    ``n_rules`` points of the Halton sequence in bases 2, 3, 5, 7 (index 1 on), shifted by half a
+    cell so that the box's centre region is covered as well as its faces."""
+    bases = (2, 3, 5, 7)
+    centres = []
+    for k in range(1, n_rules + 1):
+        point = []
+        for base, lo, hi in zip(bases, lower, upper):
+            fraction = (_radical_inverse(k, base) + 0.5 / n_rules) % 1.0
+            point.append(lo + fraction * (hi - lo))
+        centres.append(tuple(point))
+    return tuple(centres)
+
+
 @dataclass(frozen=True)
 class FuzzyBasisParams:
     """Layout of the fuzzy rule base (PAPER_NOTES note 14).
@@ -59,6 +93,10 @@ class FuzzyBasisParams:
     lower: tuple = PAPER_LOWER
     upper: tuple = PAPER_UPPER
     width_in_spacings: float = 2.0
+    #: "diagonal": centres along the box's main diagonal (the first version, the paper's box);
+    #: "envelope": centres spread through the box by a Halton sequence, widths
+    #: ``width_in_spacings`` times range / N^(1/4) (the mean spacing of N points in 4-D).
+    layout: str = "diagonal"
 
 
 class FuzzyBasis:
@@ -79,13 +117,20 @@ class FuzzyBasis:
             raise ValueError("the fuzzy basis takes four inputs [u, v, p, r]")
         if self.params.width_in_spacings <= 0.0:
             raise ValueError("width_in_spacings must be positive")
+        if self.params.layout not in LAYOUTS:
+            raise ValueError(f"layout must be one of {LAYOUTS}, got {self.params.layout!r}")
         spacing = [(hi - lo) / (n - 1) for lo, hi in zip(self.params.lower, self.params.upper)]
         if min(spacing) <= 0.0:
             raise ValueError("every upper bound must exceed its lower bound")
         # Eq. (10): centres varpi_i^l and widths z_i^l (the same width for every rule of input i).
-        self.centres = tuple(
-            tuple(lo + l * s for lo, s in zip(self.params.lower, spacing)) for l in range(n)
-        )
+        if self.params.layout == "envelope":
+            self.centres = envelope_centres(n, self.params.lower, self.params.upper)
+            spacing = [(hi - lo) / n ** 0.25
+                       for lo, hi in zip(self.params.lower, self.params.upper)]
+        else:
+            self.centres = tuple(
+                tuple(lo + l * s for lo, s in zip(self.params.lower, spacing)) for l in range(n)
+            )
         self.widths = tuple(self.params.width_in_spacings * s for s in spacing)
         # 1 / (2 z_i^2) of Eq. (10), precomputed for the hot loop.
         self._half_inv_var = tuple(1.0 / (2.0 * z * z) for z in self.widths)

@@ -57,11 +57,18 @@ paper:
   rudder_max_deg: {value: 35.0, unit: deg, reason: "rudder end stop of the sitl rudder servo; the inverse (41) itself stops at pi/(2 eps2) = 26.5 deg"}
   sheet_max_deg: {value: 90.0, unit: deg, reason: "sheet range of the sitl sail servo (0..90 deg)"}
   lift_blend: {value: 0.15, unit: "-", reason: "note 7: over the top 0.15 of C_L below the fit's peak the attack angle blends continuously to the maximum-drive angle (downwind that lies on the drag branch)"}
+  # --- heel limit (not in the paper; the limit is SAIL_HEEL_MAX, shared with the baseline)
+  heel_p: {value: 3.0, unit: 1/rad, reason: "5 deg over the limit takes a quarter of the attack angle away at once"}
+  heel_i: {value: 1.0, unit: 1/(rad s), reason: "a steady 5 deg excess is trimmed away in about 10 s, faster than the mean wind changes, slower than the waves roll"}
+  heel_filter_tau: {value: 3.0, unit: s, reason: "the limit acts on the mean heel, not on the wave roll (+-8 deg at sea state 5) that no sheet winch can follow; 3 s still answers a gust within a few seconds"}
   # --- measurement conditioning (not in the paper)
   awa_filter_tau: {value: 0.0, unit: s, reason: "off. The masthead rolls with the waves and the apparent wind angle swings 30-70 deg on a beam reach at sea state 5; the sheet is |awa| - attack, and with a 2 s filter the boom lagged the real wind: in every dip of the apparent wind angle the sail luffed (the eased trim has only ~12 deg of attack) and lost drive. Following the raw 10 Hz vane (as ArduPilot's trim does) lowered the comparative MAS from 0.113 to 0.099 (seeds 1-6) at the same sheet activity (MTV_sail ~7 deg)"}
   surge_filter_tau: {value: 0.5, unit: s, reason: "on top of the navigation estimator's 0.5 s; with the low surge gain above the wave-frequency surge barely moves the sail, and less lag helps the loop (MAS 0.101 -> 0.099 against 1.5 s)"}
   yaw_rate_filter_tau: {value: 0.0, unit: s, reason: "off: filtering r adds phase lag in the rate loop and made the rudder busier, not calmer"}
-  fuzzy_width_spacings: {value: 2.0, unit: rule spacings, reason: "note 14: Gaussian widths of 2 rule spacings (u 2 m/s, v 0.5 m/s, p 0.3 rad/s, r 0.16 rad/s): smooth overlap, ||theta|| ~ 0.53 inside the box"}
+  fuzzy_width_spacings: {value: 0.3, unit: rule spacings, reason: "note 14: the 21 rules are spread through the sailing envelope (fuzzy_layout envelope); widths of 0.3 mean spacings make ||theta|| range over 0.4-1.0 as the state moves (at 2 spacings on the paper's diagonal it was a constant 0.531)"}
+  fuzzy_layout: {value: envelope, unit: "-", reason: "research switch: envelope (Halton centres through u [-1, 7] m/s, v [-1.5, 1.5] m/s, p [-0.5, 0.5] rad/s, r [-0.3, 0.3] rad/s) or diagonal (the first version on the paper's box)"}
+  gain_filter_tau: {value: 10.0, unit: s, reason: "the online g_u, g_r of (30) follow the wind and the boat speed, not the wave-period swing of the vane and the log (unfiltered, MTV of the sheet doubled on the comparative leg)"}
+  online_gains: {value: true, unit: bool, reason: "Eq. (30) evaluated each step from the measured apparent wind speed, beta_ws of (31) and the boat speed; the adaptive laws (42) anchor on its inverse"}
 
 baseline:
   # Sail trim: ArduPilot Rover's defaults
@@ -69,7 +76,6 @@ baseline:
   sail_angle_max_deg: {value: 90.0, unit: deg, reason: "SAIL_ANGLE_MAX default; also the sheet range of the sitl winch"}
   sail_angle_ideal_deg: {value: 25.0, unit: deg, reason: "SAIL_ANGLE_IDEAL default: sheet = |awa| - 25 deg"}
   heel_control: {value: true, unit: bool, reason: "ArduPilot always runs the heel limiter when sailing"}
-  heel_max_deg: {value: 15.0, unit: deg, reason: "SAIL_HEEL_MAX default"}
   heel_p: {value: 1.0, unit: 1/rad, reason: "ATC_SAIL_P default (AR_ATTCONTROL_HEEL_SAIL_P)"}
   heel_i: {value: 0.1, unit: 1/(rad s), reason: "ATC_SAIL_I default"}
   heel_d: {value: 0.0, unit: s/rad, reason: "ATC_SAIL_D default"}

@@ -33,6 +33,8 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field, fields
 
 from autopilot.path import PathTracker, Waypoint, as_waypoint, wrap_angle
+from autopilot.polar import SpeedPolar
+from autopilot.seamanship import Seamanship
 from autopilot.types import GuidanceOutput, NavState
 
 __all__ = [
@@ -47,11 +49,11 @@ ZONES = ("crosswind", "upwind", "downwind")
 
 _HALF_PI = 0.5 * math.pi
 
-#: Speed a boat that fell below ``tack_min_speed`` must regain before it may tack again, above
-#: that threshold, m/s: a hysteresis band about twice the wave-induced fluctuation of the speed
-#: estimate (std 0.13-0.22 m/s at sea state 5 on the Xiao & Jouffroy yacht), so that the
-#: permission does not chatter.
-_TACK_SPEED_HYSTERESIS = 0.5
+#: Factor on the tack speed that a boat which fell below it must regain before it may tack again:
+#: a hysteresis band (0.15-0.4 m/s) about the wave-induced fluctuation of the speed estimate (std
+#: 0.13-0.22 m/s at sea state 5 on the Xiao & Jouffroy yacht), so the permission does not chatter.
+#: (The first version added 0.5 m/s, which in 5 m/s of wind asked for more than the boat sails.)
+_TACK_SPEED_HYSTERESIS = 1.1
 
 
 # ---------------------------------------------------------------------------------------------
@@ -129,11 +131,6 @@ class GuidanceParams:
         doc="least time between two tacks or gybes (note 11); ArduPilot waits >= 5 s after a tack, "
             "a 12 m yacht needs about 10 s to tack and regain speed, and a zigzag board at the "
             "paper's d_c takes 30-40 s, so 15 s never delays a regular tack and stops chatter")
-    zigzag_start_band: float = _param(
-        5.0, "m", 0.0, 1000.0, "ZIGZAG_INIT_M",
-        doc="on entering a zigzag leg within this distance of the path, zeta starts on the board "
-            "nearer the boat's heading (no needless tack at the corner); farther out, zeta = "
-            "sgn(y_e), the board that brings the boat back (note 11)")
     # --- not in the paper: waypoints ---
     acceptance_radius: float = _param(
         10.0, "m", 0.0, 1000.0, "WP_RADIUS",
@@ -198,10 +195,48 @@ class GuidanceParams:
             "margin upwind")
     tack_min_speed: float = _param(
         1.5, "m/s", 0.0, 10.0, "TACK_MIN_SPD",
-        doc="no tack (bow through the wind) below this speed U, Eq. (16): a due zigzag tack "
-            "waits, and on crosswind legs the boat stays close-hauled on its current tack until "
-            "it has the speed (it must then exceed it by 0.5 m/s once it fell below); a 25.9 t "
-            "yacht that starts a tack at 1 m/s stops head to wind (in irons); 0 = always")
+        doc="floor of the tack speed (see TACK_SPD_RATIO): no tack (bow through the wind) below "
+            "the larger of the two, U of Eq. (16); a due zigzag tack waits, and on crosswind legs "
+            "the boat stays close-hauled on its current tack until it has the speed (it must then "
+            "exceed it by 10 % once it fell below); a 25.9 t yacht that starts a tack at 1 m/s "
+            "stops head to wind (in irons)")
+    tack_speed_ratio: float = _param(
+        0.6, "-", 0.0, 1.5, "TACK_SPD_RATIO",
+        doc="a tack is only started at a speed U of at least this fraction of the polar's "
+            "close-hauled speed in the present true wind (autopilot/polar.yaml), and never below "
+            "TACK_MIN_SPD: a 25.9 t yacht carries its way through the 90 deg of a tack only if it "
+            "is near its speed on the board; the need grows with the wind, which stops the boat "
+            "sooner head to wind (docs/seamanship.md)")
+    tack_timeout: float = _param(
+        30.0, "s", 5.0, 300.0, "TACK_TIMEOUT",
+        doc="a tack whose bow has not crossed the wind onto the new board within this time has "
+            "failed: the guidance goes back to the old board; the yacht tacks in 10-15 s")
+    irons_speed_ratio: float = _param(
+        0.3, "-", 0.0, 1.0, "IRONS_SPD_RATIO",
+        doc="in irons: speed U below this fraction of the polar's close-hauled speed with the bow "
+            "inside the no-go cone (or the steering stalled) for IRONS_TIME; 0 = never")
+    irons_time: float = _param(
+        6.0, "s", 0.5, 120.0, "IRONS_TIME",
+        doc="how long the in-irons conditions must hold before the recovery starts; longer than "
+            "the slow middle of a good tack")
+    irons_bear_away: float = _param(
+        math.radians(35.0), "rad", math.radians(5.0), math.radians(90.0), "IRONS_BEAR_DEG",
+        scale=_DEG,
+        doc="recovery heading beyond the no-go cone: the boat bears away to theta_max + this off "
+            "the wind (80 deg: a close reach, where the yacht accelerates fastest)")
+    irons_build_ratio: float = _param(
+        0.7, "-", 0.0, 1.0, "IRONS_BUILD",
+        doc="after bearing away, the recovery heading is held until U reaches this fraction of "
+            "the polar speed there (or IRONS_BUILD_T)")
+    irons_build_timeout: float = _param(
+        60.0, "s", 1.0, 600.0, "IRONS_BUILD_T",
+        doc="longest time spent building speed after an irons recovery")
+    heel_max: float = _param(
+        math.radians(20.0), "rad", math.radians(5.0), math.radians(60.0), "SAIL_HEEL_MAX",
+        scale=_DEG,
+        doc="heel limit of both controllers' sail trim (ArduPilot SAIL_HEEL_MAX): beyond it the "
+            "sheet is eased. 20 deg rather than ArduPilot's 15: this yacht's best close-hauled "
+            "VMG at 10 m/s comes with 21 deg of steady heel (polar), 15 would cost speed from 8 m/s")
     cone_on_heading: bool = _param(
         True, "bool", 0.0, 1.0, "SAIL_CONE_HDG",
         doc="1: theta_max and vartheta_max bound the HEADING (zigzag boards (25), (27) without "
@@ -639,7 +674,8 @@ class _HeadingRateEstimator:
 class _GuidanceBase(ABC):
     """Path, set speed, wind filters, sideslip conditioning and the output record."""
 
-    def __init__(self, params: GuidanceParams | None = None) -> None:
+    def __init__(self, params: GuidanceParams | None = None,
+                 polar: SpeedPolar | None = None) -> None:
         self.params = params if params is not None else GuidanceParams()
         p = self.params
         self._path: PathTracker | None = None
@@ -647,6 +683,7 @@ class _GuidanceBase(ABC):
         self._wind_zone = _DirectionFilter(p.wind_zone_time_constant, p.min_wind_speed)
         self._wind_heading = _DirectionFilter(p.wind_heading_time_constant, p.min_wind_speed)
         self._rate = _HeadingRateEstimator(p.heading_rate_time_constant, p.heading_rate_max)
+        self.seamanship = Seamanship(p, polar)
         self._reset_dynamic_state()
 
     # --- public API ---------------------------------------------------------------------------
@@ -702,8 +739,11 @@ class _GuidanceBase(ABC):
     def _reset_dynamic_state(self) -> None:
         self._time = 0.0
         self._sideslip: float | None = None     # low-passed beta_s, rad (None: no sample yet)
-        self._too_slow_to_tack = False          # latched below tack_min_speed (hysteresis)
+        self._too_slow_to_tack = False          # latched below the tack speed (hysteresis)
         self._may_tack = True                   # this period's tack permission
+        self._tack_speed = self.params.tack_min_speed   # this period's tack speed, m/s
+        self._sail_ease = 0.0                   # this period's sheet ease (seamanship)
+        self.seamanship.reset()
         self._wind_zone.reset()
         self._wind_heading.reset()
         self._rate.reset()
@@ -759,21 +799,40 @@ class _GuidanceBase(ABC):
         switched = self._path.step(nav.north, nav.east, speed, nav.heading, beta, self._set_speed,
                                    dt, events,
                                    self._turn_anticipation(speed, wrap_angle(nav.heading + beta)))
-        self._update_tack_permission(speed)
+        self._update_tack_permission(speed, nav.true_wind_speed)
         return speed, beta, events, switched
 
-    def _update_tack_permission(self, speed: float) -> None:
-        """Every period: may the boat tack? U >= tack_min_speed, with hysteresis.
+    def _update_tack_permission(self, speed: float, true_wind_speed: float) -> None:
+        """Every period: may the boat tack? U >= the tack speed, with hysteresis.
 
-        Once below the threshold it must regain ``tack_min_speed + _TACK_SPEED_HYSTERESIS``.
+        The tack speed is :meth:`Seamanship.tack_speed` (TACK_SPD_RATIO of the polar's
+        close-hauled speed in this wind, at least TACK_MIN_SPD); once below it the boat must
+        regain ``_TACK_SPEED_HYSTERESIS`` times it.
         """
-        p = self.params
+        tws = true_wind_speed if math.isfinite(true_wind_speed) else 0.0
+        need = self.seamanship.tack_speed(tws)
+        self._tack_speed = need
         if self._too_slow_to_tack:
-            if speed >= p.tack_min_speed + _TACK_SPEED_HYSTERESIS:
+            regain = need * _TACK_SPEED_HYSTERESIS
+            if speed >= regain:
                 self._too_slow_to_tack = False
-        elif speed < p.tack_min_speed:
+        elif speed < need:
             self._too_slow_to_tack = True
         self._may_tack = not self._too_slow_to_tack
+
+    def _supervise(self, nav: NavState, heading_ref: float, speed: float,
+                   events: list) -> tuple[float, float, bool]:
+        """Seamanship on the law's heading (irons recovery, :mod:`autopilot.seamanship`).
+
+        Returns (heading_ref, sail_ease, changed).
+        """
+        wind_from = self._wind_heading.direction if self._wind_heading.valid else None
+        tws = nav.true_wind_speed if math.isfinite(nav.true_wind_speed) else 0.0
+        yaw_rate = nav.yaw_rate if math.isfinite(nav.yaw_rate) else 0.0
+        heading_ref, ease, changed = self.seamanship.update(
+            self._time, nav.heading, yaw_rate, speed, wind_from, tws, heading_ref, events)
+        self._sail_ease = ease
+        return heading_ref, ease, changed
 
     def _turn_anticipation(self, speed: float, course: float) -> float:
         """Distance before the end of the active leg at which it is left (the paper has none), m.
@@ -835,6 +894,8 @@ class _GuidanceBase(ABC):
             true_wind_toward=psi_tw,
             events=tuple(events),
             mission_complete=path.complete,
+            sail_ease=self._sail_ease,
+            recovery=self.seamanship.state,
         )
 
 
@@ -976,13 +1037,16 @@ class CompositeILOS(_GuidanceBase):
                 since_last = self._time - self._last_maneuver_time
                 # A due tack also waits until the boat is fast enough to carry it through.
                 if (candidate != zeta and since_last >= p.min_maneuver_interval
-                        and (not upwind or self._may_tack)):
+                        and (not upwind or self._may_tack)
+                        and not self.seamanship.recovering):
                     zeta = candidate
                     self._last_maneuver_time = self._time
                     discontinuity = True
                     if upwind:
                         self._tacks += 1
                         events.append("tack")
+                        # On board zeta the bow sits at -zeta theta off the wind axis (25).
+                        self.seamanship.tack_started(self._time, -zeta)
                     else:
                         self._gybes += 1
                         events.append("gybe")
@@ -995,7 +1059,13 @@ class CompositeILOS(_GuidanceBase):
             heading_ref = wrap_angle(wind_axis - zeta * (half_plus if zeta == 1 else half_minus)
                                      - leeway)
             tack_side = zeta
-        self._rate.update(heading_ref, dt, discontinuity)
+        heading_ref, _, changed = self._supervise(nav, heading_ref, speed, events)
+        if self.seamanship.tack_failed and zone == "upwind" and self._zeta != 0:
+            # The tack did not come through (timeout, or irons on the way): back to the old board;
+            # the next tack waits min_maneuver_interval and the tack speed again.
+            self._zeta = -self._zeta
+            self._last_maneuver_time = self._time
+        self._rate.update(heading_ref, dt, discontinuity or changed)
         return self._output(heading_ref, zone, tack_side, events, psi_tw)
 
     def _crosswind_heading(self, nav: NavState, psi_r: float, y_e: float, beta: float,
@@ -1054,14 +1124,14 @@ class CompositeILOS(_GuidanceBase):
 
     def _initial_zeta(self, y_e: float, heading: float, wind_axis: float, half_plus: float,
                       half_minus: float, beta: float) -> int:
-        """zeta on entering a zigzag leg (note 11): from the side the boat is on.
+        """zeta on entering a zigzag leg (note 11): the board the boat is on.
 
-        Outside ``zigzag_start_band``: zeta = sgn(y_e), Eq. (24) with no previous side, the board
-        that drives the boat back across the path. Inside it (e.g. at a corner, where y_e ~ 0 and
-        its sign is noise): the board nearer the current heading, so that no tack is spent at once.
+        The board nearer the current heading, so that no tack is spent on entering the leg (a tack
+        needs way on, and the boat may have none yet). If that board opens |y_e| beyond d_c the
+        Schmitt trigger (24) tacks as soon as the boat has the speed for it. (The first version
+        took zeta = sgn(y_e) more than 5 m off the path, which at a start head to wind, or on the
+        other board, asked for a tack with no way on.)
         """
-        if abs(y_e) > self.params.zigzag_start_band:
-            return 1 if y_e > 0.0 else -1
         plus = abs(wrap_angle(heading - (wind_axis - half_plus - beta)))
         minus = abs(wrap_angle(heading - (wind_axis + half_minus - beta)))
         return 1 if plus <= minus else -1
@@ -1139,7 +1209,7 @@ class BaselineGuidance(_GuidanceBase):
     def update(self, nav: NavState, dt: float) -> GuidanceOutput:
         """One guidance period (same contract as :meth:`CompositeILOS.update`)."""
         p = self.params
-        _, _, events, switched = self._begin(nav, dt)
+        speed, _, events, switched = self._begin(nav, dt)
         path = self._path
         leg = path.leg
         psi_tw = self._psi_tw(nav)
@@ -1160,7 +1230,14 @@ class BaselineGuidance(_GuidanceBase):
                                                       path.cross_track_error, leg.path_angle,
                                                       events)
         zone = "crosswind" if mode == "direct" else "upwind"
-        discontinuity = switched or mode != self._mode or "tack" in events
+        if "tack" in events:
+            # Tack target: the other tack's close-hauled heading, bow on side -tack_side.
+            self.seamanship.tack_started(self._time, -self._tack_side)
+        heading_ref, _, changed = self._supervise(nav, heading_ref, speed, events)
+        if self.seamanship.tack_failed and self._tacking:
+            self._tacking = False            # back to the tack the apparent wind says
+            self._tack_clear = self._time
+        discontinuity = switched or mode != self._mode or "tack" in events or changed
         self._mode = mode
         self._rate.update(heading_ref, dt, discontinuity)
         return self._output(heading_ref, zone, tack_side, events, psi_tw)
@@ -1228,7 +1305,7 @@ class BaselineGuidance(_GuidanceBase):
         # ArduPilot: not within TACK_RETRY of the last tack; here also not below tack_min_speed
         # (a 25.9 t yacht that tacks at 1 m/s stops in irons).
         if should_tack and self._time - self._tack_clear > p.baseline_tack_retry \
-                and self._may_tack:
+                and self._may_tack and not self.seamanship.recovering:
             self._tack_side = -current
             self._tack_heading = port_heading if current == 1 else starboard_heading
             self._tacking = True

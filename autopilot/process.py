@@ -486,6 +486,12 @@ class AutopilotProcess:
                     self.gcs.mission_item_reached(seq)
             elif ev in ("tack", "gybe"):
                 self.say(ev)
+            elif ev == "irons":
+                self.say("in irons: sheet eased, bearing away to build speed", 4)
+            elif ev == "irons_recovered":
+                self.say("out of irons: speed built, back on course")
+            elif ev == "tack_failed":
+                self.say("tack failed: back to the old board", 4)
             elif ev == "mission_complete":
                 self.say("mission complete")
                 self._save_state()

@@ -54,8 +54,11 @@ class GuidanceOutput:
     bearing_to_target: float     # rad
     tack_side: int               # zeta of Eqs. (24)/(26): +1/-1 on zigzag legs, 0 on crosswind legs
     true_wind_toward: float      # psi_tw, rad, the direction the wind blows TOWARD (note 1)
-    events: tuple = ()           # "tack", "gybe", "waypoint_reached:<i>", "mission_complete"
+    events: tuple = ()           # "tack", "gybe", "waypoint_reached:<i>", "mission_complete",
+    #                              "irons", "irons_recovered", "tack_failed"
     mission_complete: bool = False
+    sail_ease: float = 0.0       # 0..1: ease the sheet this fraction toward fully eased (irons)
+    recovery: str = "sailing"    # seamanship state: "sailing" | "irons" | "building"
 
 
 @dataclass

@@ -15,7 +15,7 @@ waypoints:                                         # [north_m, east_m] about hom
   - [500, 0]
 set_speed_mps: 4.0
 acceptance_radius_m: 20
-initial_state: {north_m: -100, east_m: 50, heading_deg: 0, surge_mps: 1.0}
+initial_state: {north_m: -100, east_m: 50, heading_deg: 0, surge_mps: 1.0, sheet_deg: 0}   # Sec. 5: everything else 0
 environment:
   wind: {speed_mps: 8.5, from_deg: 180, gusts: true}
   waves: {enabled: true, sea_state: 5}

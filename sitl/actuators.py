@@ -223,7 +223,10 @@ SAIL_DEFAULTS = ServoConfig(
     rate_limit_dps=10.0,
     min_angle_deg=0.0,
     max_angle_deg=90.0,
-    initial_deg=0.0,
+    # Starts fully eased: a boat is handed to the autopilot from HOLD or disarmed, where the sheet
+    # is out (the safe state). Sheeted in at the start, 14 m/s abeam knocked the yacht down to 41
+    # deg of heel in 2 s, before any controller could act.
+    initial_deg=90.0,
 )
 
 

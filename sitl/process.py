@@ -568,7 +568,7 @@ def build_parser():
 def _simulation_from_args(args):
     home = (38.87, 121.53)
     initial = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    environment, sensors = {}, {}
+    environment, sensors, actuators = {}, {}, {}
     dt, rate, seed, max_time = 0.05, 10.0, 1, None
     if args.scenario:
         from sitl.scenario import load_scenario
@@ -578,6 +578,7 @@ def _simulation_from_args(args):
         environment = {k: dict(v) if isinstance(v, dict) else v
                        for k, v in sc.environment.items()}
         sensors = dict(sc.sensors)
+        actuators = sc.actuators
         dt, rate, seed = sc.physics_dt_s, sc.control_rate_hz, sc.seed
     if args.home:
         home = args.home
@@ -608,8 +609,8 @@ def _simulation_from_args(args):
     rate = args.rate or rate
     seed = seed if args.seed is None else args.seed
     max_time = args.max_time if args.max_time is not None else max_time
-    sim = Simulation(initial, home[0], home[1], environment, sensors, seed=seed, physics_dt=dt,
-                     boat=args.boat)
+    sim = Simulation(initial, home[0], home[1], environment, sensors, actuators, seed=seed,
+                     physics_dt=dt, boat=args.boat)
     return sim, rate, max_time
 
 

@@ -43,6 +43,15 @@ class Scenario:
     gains: dict = field(default_factory=dict)
     controller: str = "paper"
     path: str = ""
+    #: Sheet (maximum boom angle) at the start, deg, [0, 90]; default 90, fully eased, as a boat
+    #: comes out of HOLD or disarmed. The paper's scenarios start with it at 0 ("everything else
+    #: 0" in Sec. 5).
+    initial_sheet_deg: float = 90.0
+
+    @property
+    def actuators(self) -> dict:
+        """The simulator's ``actuators`` configuration this scenario implies (initial sheet)."""
+        return {"sail": {"initial_deg": self.initial_sheet_deg}}
 
 
 class ScenarioError(ValueError):
@@ -129,7 +138,10 @@ def load_scenario(path, overrides=None) -> Scenario:
         gains=dict(raw.get("gains") or {}),
         controller=str(raw.get("controller", "paper")),
         path=str(path),
+        initial_sheet_deg=_num(ini, "sheet_deg", 90.0, "initial_state."),
     )
+    if not 0.0 <= sc.initial_sheet_deg <= 90.0:
+        raise ScenarioError(f"{path}: initial_state.sheet_deg must be in [0, 90] deg")
     if not -90 <= sc.home_lat_deg <= 90 or not -180 <= sc.home_lon_deg <= 180:
         raise ScenarioError(f"{path}: home: latitude/longitude out of range")
     if sc.physics_dt_s <= 0 or sc.control_rate_hz <= 0 or sc.max_time_s <= 0:

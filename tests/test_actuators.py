@@ -65,7 +65,7 @@ def test_commands_are_clipped_to_the_range():
     assert rudder.command == pytest.approx(35.0 * DEG)
     assert max(angles) <= 35.0 * DEG
     assert angles[-1] == pytest.approx(35.0 * DEG, abs=1e-6)
-    sail = sail_servo()
+    sail = sail_servo({"initial_deg": 0.0})   # (the default starts fully eased, 90 deg)
     sail.step(-10.0 * DEG, 0.05)
     assert sail.command == 0.0 and sail.angle == 0.0
     sail_angles = run_servo(sail, 120.0 * DEG, dt=0.05, duration=30.0)

@@ -14,7 +14,7 @@ import re
 import pytest
 
 from autopilot.baseline import BASELINE_PARAMETERS, BaselineController, BaselineControllerParams
-from autopilot.controller import (PAPER_PARAMETERS, LiftFit, PaperController,
+from autopilot.controller import (RESEARCH_SWITCHES, PAPER_PARAMETERS, LiftFit, PaperController,
                                   PaperControllerParams, dsc_filter_step, parameter_table)
 from autopilot.fuzzy import PAPER_LOWER, PAPER_UPPER, FuzzyBasis
 from autopilot.guidance import CompositeILOS, GuidanceParams
@@ -141,11 +141,13 @@ def test_no_nan_or_infinity_and_saturations_over_a_grid_of_states():
             assert 0.0 <= out.sheet <= params.sheet_max + 1e-12
             assert abs(out.sail_angle) == pytest.approx(out.sheet)
             assert abs(out.signals["u_dr_applied"]) <= eps1 + 1e-12
-            lam0u, lam0r = params.lambda_gu0, params.lambda_gr0
-            assert params.lambda_min_ratio * lam0u - 1e-18 <= controller.lambda_gu
-            assert controller.lambda_gu <= params.lambda_max_ratio * lam0u + 1e-18
-            assert params.lambda_min_ratio * lam0r - 1e-18 <= controller.lambda_gr
-            assert controller.lambda_gr <= params.lambda_max_ratio * lam0r + 1e-18
+            # Projection about the online nominal 1/g of (30).
+            for ratio in (controller.gain_ratio_u, controller.gain_ratio_r):
+                assert params.lambda_min_ratio - 1e-12 <= ratio <= params.lambda_max_ratio + 1e-12
+            assert controller.lambda_gu == pytest.approx(controller.gain_ratio_u
+                                                         / controller.nominal_gu)
+            assert controller.lambda_gr == pytest.approx(controller.gain_ratio_r
+                                                         / controller.nominal_gr)
             checked += 1
     assert checked == 2 * 5 * 4 * 5 * 2 * 3 * 3 * 3
 
@@ -391,7 +393,8 @@ def test_from_dict_converts_degrees_and_rejects_unknown_keys():
 def test_parameter_tables_cover_every_tunable_with_valid_defaults():
     for table, cls in ((PAPER_PARAMETERS, PaperControllerParams),
                        (BASELINE_PARAMETERS, BaselineControllerParams)):
-        fields = {f.name for f in dataclasses.fields(cls)} - {"lift"}
+        # Research switches (which variant of the method runs) are not vehicle parameters.
+        fields = {f.name for f in dataclasses.fields(cls)} - {"lift"} - set(RESEARCH_SWITCHES)
         assert {row[1] for row in table} == fields
         names = [row[0] for row in table]
         assert len(set(names)) == len(names)

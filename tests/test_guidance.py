@@ -390,7 +390,8 @@ def test_zigzag_cones_bound_the_heading_not_the_course(kind):
         g = CompositeILOS(GuidanceParams(cone_on_heading=on_heading,
                                          sideslip_time_constant=0.0))
         g.set_path([(0.0, 0.0), (5000.0, 0.0)])
-        out = g.update(nav(100.0, 20.0, 0.0, sideslip=beta, wind_from=wind_from), 0.1)
+        # Heading -30 deg: the boat is on the zeta = +1 board, which it keeps (first board).
+        out = g.update(nav(100.0, 20.0, -30 * DEG, sideslip=beta, wind_from=wind_from), 0.1)
         assert out.zone == kind and out.tack_side == +1
         assert out.heading_ref == pytest.approx(expected, abs=1e-12)
 
@@ -457,20 +458,25 @@ def test_ilos_dead_run_clamp():
 def test_no_tack_through_the_wind_below_the_minimum_speed():
     # Same start, but the boat's bow is already on the far side of the wind (heading -90 deg,
     # wind from -63.4 deg) and it is slow: it stays close-hauled on its own tack (-108.4 deg)
-    # until it has tack_min_speed + 0.5 m/s, then tacks onto the course's side (-18.4 deg).
+    # until it has the tack speed (TACK_SPD_RATIO of the polar's close-hauled speed, 2.44 m/s
+    # in 8.5 m/s of wind) plus 10 %, then tacks onto the course's side (-18.4 deg).
     p = GuidanceParams()
     leg = math.atan2(900.0, 1800.0)
     wind_from = leg - math.pi / 2
     g = CompositeILOS(p)
+    need = g.seamanship.tack_speed(WIND_SPEED)
+    assert need == pytest.approx(p.tack_speed_ratio
+                                 * g.seamanship.polar.speed(WIND_SPEED, p.no_go_angle))
     g.set_path([(0.0, 0.0), (1800.0, 900.0)])
     out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=1.0, wind_from=wind_from), 0.1)
     assert out.heading_ref == pytest.approx(wind_from - 45 * DEG, abs=1e-9)
-    out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=1.8, wind_from=wind_from), 0.1)
+    out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=1.05 * need, wind_from=wind_from), 0.1)
     assert out.heading_ref == pytest.approx(wind_from - 45 * DEG, abs=1e-9)   # hysteresis
-    out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=2.1, wind_from=wind_from), 0.1)
+    out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=1.15 * need, wind_from=wind_from), 0.1)
     assert out.heading_ref == pytest.approx(wind_from + 45 * DEG, abs=1e-9)
-    # A fast boat tacks at once; tack_min_speed = 0 disables the rule.
-    for params, speed in ((p, 3.0), (GuidanceParams(tack_min_speed=0.0), 0.2)):
+    # A fast boat tacks at once; TACK_MIN_SPD = TACK_SPD_RATIO = 0 disables the rule.
+    for params, speed in ((p, 3.0), (GuidanceParams(tack_min_speed=0.0, tack_speed_ratio=0.0),
+                                     0.2)):
         g = CompositeILOS(params)
         g.set_path([(0.0, 0.0), (1800.0, 900.0)])
         out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=speed, wind_from=wind_from), 0.1)
@@ -484,7 +490,7 @@ def test_due_zigzag_tack_waits_for_the_minimum_speed():
     g.update(nav(100.0, 20.0, 0.0, wind_from=0.0), 0.1)                    # zeta = +1
     out = g.update(nav(150.0, -45.0, 0.0, speed=1.0, wind_from=0.0), 20.0)
     assert out.tack_side == +1 and out.events == ()                         # too slow
-    out = g.update(nav(150.0, -45.0, 0.0, speed=2.1, wind_from=0.0), 1.0)
+    out = g.update(nav(150.0, -45.0, 0.0, speed=3.0, wind_from=0.0), 1.0)
     assert out.tack_side == -1 and out.events == ("tack",)
     # gybes do not pass the bow through the wind: not held
     g = CompositeILOS(p)
@@ -1022,19 +1028,19 @@ def test_baseline_no_tack_below_the_minimum_speed_and_tack_timeout():
     slow = nav(100.0, 12.0, 45 * DEG, speed=1.0, wind_from=0.0)
     out = g.update(slow, 0.1)
     assert out.events == () and out.heading_ref == pytest.approx(45 * DEG)   # stays on port
-    out = g.update(nav(100.0, 12.0, 45 * DEG, speed=2.1, wind_from=0.0), 0.1)
+    out = g.update(nav(100.0, 12.0, 45 * DEG, speed=3.0, wind_from=0.0), 0.1)
     assert out.events == ("tack",) and g.tacking
     # The bow never gets through the wind: after BASE_TACK_TOUT the tack is given up and the
     # boat sails close-hauled on the tack the apparent wind says it is on (still port).
     t = 0.0
     while g.tacking:
-        out = g.update(nav(100.0, 12.0, 20 * DEG, speed=2.1, wind_from=0.0), 0.5)
+        out = g.update(nav(100.0, 12.0, 20 * DEG, speed=3.0, wind_from=0.0), 0.5)
         t += 0.5
         assert t <= p.baseline_tack_timeout + 0.5
     assert t > p.baseline_tack_timeout - 0.5
     assert out.heading_ref == pytest.approx(45 * DEG) and out.tack_side == -1
     # and retries only after BASE_TACK_RETRY
-    out = g.update(nav(100.0, 12.0, 45 * DEG, speed=2.1, wind_from=0.0), 0.5)
+    out = g.update(nav(100.0, 12.0, 45 * DEG, speed=3.0, wind_from=0.0), 0.5)
     assert out.events == ()
-    out = g.update(nav(100.0, 12.0, 45 * DEG, speed=2.1, wind_from=0.0), p.baseline_tack_retry)
+    out = g.update(nav(100.0, 12.0, 45 * DEG, speed=3.0, wind_from=0.0), p.baseline_tack_retry)
     assert out.events == ("tack",)

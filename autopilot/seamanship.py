@@ -1,0 +1,198 @@
+"""Seamanship on top of either guidance law: getting out of irons, tacking with way on.
+
+Not in the paper (docs/seamanship.md). The composite ILOS law (and the ArduPilot-style baseline)
+say which heading to sail; they assume the boat answers. A 25.9 t yacht that stops with its bow
+inside the no-go cone does not: its sail, sheeted for close-hauled, holds the bow up into the wind,
+the rudder has no flow, and the heading controller's demand goes unanswered (the failure of the
+envelope issue: minutes at 0.1-0.6 m/s, boom on the centreline, rudder at its limit). A sailor
+eases the sheet, lets the bow fall off on the side it is already on (no tack), builds speed on a
+reach, then comes back to the course. This module does that, and decides when a tack has the way
+on it needs, from the boat's polar rather than a fixed speed.
+
+:class:`Seamanship` is owned by the guidance (``autopilot.guidance._GuidanceBase``). Each period
+it sees the navigation state and the guidance law's heading, and returns the heading to sail and a
+sheet ease fraction for the controller (``GuidanceOutput.sail_ease``):
+
+``sailing``
+    pass through. Irons are detected when, for ``irons_time``, the speed U is below
+    ``irons_speed_ratio`` of the polar's close-hauled speed in the present wind and either the bow
+    is inside the no-go cone (|heading - wind| < theta_max) or the steering has stalled (heading
+    error over 30 deg with the yaw rate under 1 deg/s).
+``irons``
+    heading ``theta_max + irons_bear_away`` off the wind on the side the bow is on (if the bow
+    swings through the wind the side follows it: never fight a fall-off), sheet fully eased while
+    the bow is within theta_max + 10 deg of the wind.
+``building``
+    the same heading with the controller's own trim, until U reaches ``irons_build_ratio`` of the
+    polar speed at that angle (or ``irons_build_timeout``); then back to ``sailing``.
+
+Tacks: :meth:`tack_speed` is the speed a tack needs, ``tack_speed_ratio`` of the polar's
+close-hauled speed in the present wind, never below ``tack_min_speed``. :meth:`tack_started`
+arms a watch; the tack is complete once the bow has crossed the wind onto the new side, and has
+failed if the boat gets into irons first or ``tack_timeout`` passes (:attr:`tack_failed`): the
+guidance then goes back to the old board (and recovers from irons on it).
+
+Events (the process reports each by STATUSTEXT): ``irons`` (detected, recovering on a side),
+``irons_recovered``, ``tack_failed``.
+"""
+from __future__ import annotations
+
+import math
+
+from autopilot.polar import SpeedPolar
+
+SAILING, IRONS, BUILDING = "sailing", "irons", "building"
+
+_FALL_OFF_MARGIN = math.radians(10.0)   # bow this far outside the cone: sheet back in
+_STALL_HEADING_ERROR = math.radians(30.0)
+_SIDE_SWITCH = math.radians(10.0)       # the bow this far on the other side: recover there
+_STALL_YAW_RATE = math.radians(1.0)
+
+
+def _wrap(angle: float) -> float:
+    return math.remainder(angle, 2.0 * math.pi)
+
+
+class Seamanship:
+    """Irons detection and recovery, tack speed from the polar, failed-tack watch.
+
+    Parameters
+    ----------
+    params : autopilot.guidance.GuidanceParams
+        Uses ``no_go_angle``, ``tack_min_speed``, ``tack_speed_ratio``, ``tack_timeout`` and the
+        ``irons_*`` fields.
+    polar : SpeedPolar, optional
+        The boat's polar (default: the packaged table of the simulated yacht).
+    """
+
+    def __init__(self, params, polar: SpeedPolar | None = None) -> None:
+        self.params = params
+        self.polar = polar if polar is not None else SpeedPolar.from_yaml()
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to ``sailing``, no tack watched."""
+        self.state = SAILING
+        self.side = 0                   # +1: bow clockwise of the wind (wind on the port bow)
+        self._suspect_since = None      # time irons conditions started to hold, s
+        self._state_since = 0.0
+        self._tack = None               # (start time, new side) of the tack being watched
+        self.tack_failed = False        # set for one period when a watched tack failed
+
+    # ------------------------------------------------------------------------------------------
+    def close_hauled_speed(self, true_wind_speed: float) -> float:
+        """Polar speed close-hauled (theta_max off the wind, where the zigzag boards lie) in this
+        wind, m/s."""
+        return self.polar.speed(true_wind_speed, self.params.no_go_angle)
+
+    def tack_speed(self, true_wind_speed: float) -> float:
+        """Speed U a tack needs in this wind, m/s (see the module docstring)."""
+        p = self.params
+        need = p.tack_speed_ratio * self.close_hauled_speed(true_wind_speed)
+        return need if need > p.tack_min_speed else p.tack_min_speed
+
+    def irons_speed(self, true_wind_speed: float) -> float:
+        """Speed U under which a boat with its bow in the no-go cone is in irons, m/s."""
+        return self.params.irons_speed_ratio * self.close_hauled_speed(true_wind_speed)
+
+    def tack_started(self, time_s: float, new_side: int) -> None:
+        """A tack onto ``new_side`` (+1: bow ends clockwise of the wind) begins now."""
+        self._tack = (time_s, new_side)
+
+    @property
+    def recovering(self) -> bool:
+        """True while the heading is this module's, not the guidance law's."""
+        return self.state != SAILING
+
+    # ------------------------------------------------------------------------------------------
+    def update(self, time_s: float, heading: float, yaw_rate: float, speed: float,
+               wind_from: float | None, true_wind_speed: float, heading_ref: float,
+               events: list) -> tuple:
+        """One period.
+
+        Parameters
+        ----------
+        time_s : float
+            Guidance time, s.
+        heading, yaw_rate : float
+            psi (rad) and r (rad/s).
+        speed : float
+            U of Eq. (16), m/s.
+        wind_from : float or None
+            Filtered true-wind direction (FROM), rad; None when not trusted (then pass through).
+        true_wind_speed : float
+            m/s.
+        heading_ref : float
+            The guidance law's psi_d, rad.
+        events : list
+            Event names are appended here.
+
+        Returns
+        -------
+        (heading_ref, sail_ease, changed) : (float, float, bool)
+            Heading to sail (rad), sheet ease fraction in [0, 1] (1: fully eased), and whether the
+            heading source changed this period (a discontinuity for the rate estimate).
+        """
+        p = self.params
+        self.tack_failed = False
+        if wind_from is None or not math.isfinite(true_wind_speed):
+            changed = self.state != SAILING
+            self.reset()
+            return heading_ref, 0.0, changed
+        off = _wrap(heading - wind_from)          # > 0: bow clockwise of the wind
+        in_cone = abs(off) < p.no_go_angle
+        slow = speed < self.irons_speed(true_wind_speed)
+        stalled = (abs(_wrap(heading_ref - heading)) > _STALL_HEADING_ERROR
+                   and abs(yaw_rate) < _STALL_YAW_RATE)
+        # The tack being watched: complete once the bow is across the wind on the new side.
+        if self._tack is not None:
+            start, new_side = self._tack
+            if new_side * off > 0.0 and abs(off) > p.no_go_angle - _FALL_OFF_MARGIN:
+                self._tack = None
+            elif time_s - start > p.tack_timeout:
+                self._tack = None
+                self.tack_failed = True
+                events.append("tack_failed")
+        if slow and (in_cone or stalled):
+            if self._suspect_since is None:
+                self._suspect_since = time_s
+        else:
+            self._suspect_since = None
+
+        changed = False
+        if self.state == SAILING:
+            if self._suspect_since is not None and time_s - self._suspect_since >= p.irons_time:
+                if self._tack is not None:
+                    self._tack = None
+                    self.tack_failed = True
+                    events.append("tack_failed")
+                self._enter(IRONS, time_s)
+                self.side = 1 if off >= 0.0 else -1
+                events.append("irons")
+                changed = True
+        if self.state == IRONS:
+            # The side follows the bow: if it falls off through the wind (by more than a wave's
+            # yaw), take that side.
+            if abs(off) > _SIDE_SWITCH and (1 if off > 0.0 else -1) != self.side:
+                self.side = 1 if off > 0.0 else -1
+            if abs(off) >= p.no_go_angle + _FALL_OFF_MARGIN:
+                self._enter(BUILDING, time_s)
+        elif self.state == BUILDING:
+            target_angle = p.no_go_angle + p.irons_bear_away
+            built = speed >= p.irons_build_ratio * self.polar.speed(true_wind_speed, target_angle)
+            if built or time_s - self._state_since > p.irons_build_timeout:
+                self._enter(SAILING, time_s)
+                events.append("irons_recovered")
+                changed = True
+            elif in_cone and slow:
+                self._enter(IRONS, time_s)       # lost it again: ease and fall off
+        if self.state == SAILING:
+            return heading_ref, 0.0, changed
+        heading_out = _wrap(wind_from + self.side * (p.no_go_angle + p.irons_bear_away))
+        ease = 1.0 if self.state == IRONS else 0.0
+        return heading_out, ease, changed
+
+    def _enter(self, state: str, time_s: float) -> None:
+        self.state = state
+        self._state_since = time_s
+        self._suspect_since = None
