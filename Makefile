@@ -23,8 +23,9 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(PY) -m tools.demo
 
+# Both cores: pytest-xdist, two workers (every test picks its own ports).
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n 2
 
 bench: $(STAMP)
 	$(PY) -m tools.bench all --json bench.json

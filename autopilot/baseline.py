@@ -281,9 +281,15 @@ class BaselineController:
             nav.heading, guidance.heading_ref, nav.yaw_rate, dt)
         sheet, base, heel_offset = self.sail_trim(nav.apparent_wind_angle, nav.heel, dt)
         ease = guidance.sail_ease
-        if ease > 0.0:
-            # Seamanship (irons): ease the sheet toward fully out (autopilot.seamanship).
-            sheet += (ease if ease < 1.0 else 1.0) * (self.params.sail_angle_max - sheet)
+        if ease >= 1.0:
+            # Seamanship (irons, autopilot.seamanship): the sheet fully eased.
+            sheet = self.params.sail_angle_max
+        elif ease > 0.0:
+            # Seamanship (bearing away slowly): the boom a fraction of the way to the wind, that
+            # fraction of the attack angle gone.
+            wind_angle = abs(math.remainder(nav.apparent_wind_angle, _TWO_PI))
+            if sheet < wind_angle:
+                sheet += ease * (wind_angle - sheet)
         alpha_aw = -math.remainder(nav.apparent_wind_angle, _TWO_PI)   # model convention
         boom = min(sheet, abs(alpha_aw))
         sail_angle = boom if alpha_aw >= 0.0 else -boom

@@ -824,16 +824,21 @@ class PaperController:
             if reduced < attack:
                 attack = reduced
                 sail_high = True
+        ease = guidance.sail_ease
+        if 0.0 < ease < 1.0:
+            # Seamanship (bearing away slowly, autopilot.seamanship): a fraction of the attack
+            # angle goes, to take the sail's weather helm off the rudder.
+            attack *= 1.0 - ease
+            sail_high = True
         self._sail_at_max_drive = sail_high
         self._sail_luffing = sail_low
         boom = abs_awa - attack
         if boom < 0.0:
             boom = 0.0
         sheet = boom if boom < p.sheet_max else p.sheet_max
-        ease = guidance.sail_ease
-        if ease > 0.0:
-            # Seamanship (irons, autopilot.seamanship): the sheet goes out toward fully eased.
-            sheet += (ease if ease < 1.0 else 1.0) * (p.sheet_max - sheet)
+        if ease >= 1.0:
+            # Seamanship (irons): the sheet fully eased.
+            sheet = p.sheet_max
         sail_angle = side * (sheet if sheet < abs_awa else abs_awa)
 
         # (41), rudder: |u_dr| <= eps1, delta_r = arcsin(u_dr / eps1) / eps2, |delta_r| <= max.

@@ -43,8 +43,19 @@ from autopilot.types import ControlOutput, GuidanceOutput, NavState
 CONTROLLERS = ("paper", "baseline")
 
 _SAFE_MODES = (Mode.HOLD,)
-#: Surge speed astern beyond which the helm is reversed in an irons recovery, m/s.
+#: Speed over ground astern beyond which the helm is reversed in an irons recovery, m/s.
 _ASTERN_SPEED = 0.2
+
+
+def _going_astern(nav) -> bool:
+    """True when the GPS velocity points more than 120 deg off the bow at over _ASTERN_SPEED.
+
+    From the raw course over ground, not the navigation's surge: at the speeds of a boat in irons
+    (0.2-0.7 m/s) the estimator fades its course-based surge to the speed over ground, which is
+    positive whichever way the boat moves."""
+    sog, cog = nav.sog, nav.cog
+    return (math.isfinite(sog) and math.isfinite(cog) and sog > _ASTERN_SPEED
+            and math.cos(cog - nav.heading) < -0.5)
 #: Guidance events the core passes on as they are (the process says each by STATUSTEXT).
 _FORWARDED_EVENTS = ("tack", "gybe", "irons", "irons_recovered", "tack_failed")
 _GUIDED_MODES = (Mode.AUTO, Mode.RTL, Mode.LOITER)
@@ -357,7 +368,7 @@ class AutopilotCore:
         from behind and its yaw moment changes sign, as every helmsman knows (and the plant
         reproduces: with the rudder to port at -0.6 m/s the bow swings to starboard)."""
         out = self.controller.step(nav, g, dt)
-        if g.recovery != "sailing" and nav.surge < -_ASTERN_SPEED:
+        if g.recovery != "sailing" and _going_astern(nav):
             out.rudder = -out.rudder
             out.signals["helm_reversed"] = 1.0
         return out

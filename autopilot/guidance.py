@@ -194,12 +194,14 @@ class GuidanceParams:
             "irons when the correction atan((y_e + sigma y_int)/Delta) points more than the leg's "
             "margin upwind")
     tack_min_speed: float = _param(
-        1.5, "m/s", 0.0, 10.0, "TACK_MIN_SPD",
+        1.0, "m/s", 0.0, 10.0, "TACK_MIN_SPD",
         doc="floor of the tack speed (see TACK_SPD_RATIO): no tack (bow through the wind) below "
             "the larger of the two, U of Eq. (16); a due zigzag tack waits, and on crosswind legs "
             "the boat stays close-hauled on its current tack until it has the speed (it must then "
-            "exceed it by 10 % once it fell below); a 25.9 t yacht that starts a tack at 1 m/s "
-            "stops head to wind (in irons)")
+            "exceed it by 10 % once it fell below). 1 m/s: in 4 m/s of wind the yacht sails "
+            "close-hauled at 1.4-1.6 m/s in a sea state 3, and a floor of 1.5 m/s locked its "
+            "tacks out for minutes (500 m off the line); a tack that does not come through is "
+            "caught by TACK_TIMEOUT and the irons recovery")
     tack_speed_ratio: float = _param(
         0.6, "-", 0.0, 1.5, "TACK_SPD_RATIO",
         doc="a tack is only started at a speed U of at least this fraction of the polar's "
@@ -237,6 +239,13 @@ class GuidanceParams:
         doc="heel limit of both controllers' sail trim (ArduPilot SAIL_HEEL_MAX): beyond it the "
             "sheet is eased. 20 deg rather than ArduPilot's 15: this yacht's best close-hauled "
             "VMG at 10 m/s comes with 21 deg of steady heel (polar), 15 would cost speed from 8 m/s")
+    vmg_boards: bool = _param(
+        True, "bool", 0.0, 1.0, "SAIL_VMG_BOARDS",
+        doc="1: the zigzag boards lie at the polar's best VMG angle where that is wider than "
+            "theta_max (upwind) or further from the dead run than vartheta_max (downwind), in the "
+            "true wind low-passed over WIND_ZONE_TAU; 0: the paper's theta_max, vartheta_max. "
+            "This yacht's best upwind VMG is at 55 deg in 4 m/s, 50 in 6, 45 from 9 m/s; in "
+            "light air at 45 deg it sailed 1.4-1.6 m/s in a sea state 3 and its tacks stalled")
     cone_on_heading: bool = _param(
         True, "bool", 0.0, 1.0, "SAIL_CONE_HDG",
         doc="1: theta_max and vartheta_max bound the HEADING (zigzag boards (25), (27) without "
@@ -743,6 +752,7 @@ class _GuidanceBase(ABC):
         self._may_tack = True                   # this period's tack permission
         self._tack_speed = self.params.tack_min_speed   # this period's tack speed, m/s
         self._sail_ease = 0.0                   # this period's sheet ease (seamanship)
+        self._board_tws = None                  # low-passed true wind speed for the boards
         self.seamanship.reset()
         self._wind_zone.reset()
         self._wind_heading.reset()
@@ -819,6 +829,19 @@ class _GuidanceBase(ABC):
         elif speed < need:
             self._too_slow_to_tack = True
         self._may_tack = not self._too_slow_to_tack
+
+    def _board_wind_speed(self, nav: NavState, dt: float) -> float:
+        """True wind speed for the board angles, low-passed over WIND_ZONE_TAU (a gust must not
+        swing the boards), m/s."""
+        tws = nav.true_wind_speed if math.isfinite(nav.true_wind_speed) else 0.0
+        if tws < self.params.min_wind_speed and self._board_tws is not None:
+            return self._board_tws            # the wind is not trusted: hold, as the zone does
+        tau = self.params.wind_zone_time_constant
+        if self._board_tws is None or tau <= 0.0:
+            self._board_tws = tws
+        else:
+            self._board_tws += (1.0 - math.exp(-dt / tau)) * (tws - self._board_tws)
+        return self._board_tws
 
     def _supervise(self, nav: NavState, heading_ref: float, speed: float,
                    events: list) -> tuple[float, float, bool]:
@@ -1010,7 +1033,13 @@ class CompositeILOS(_GuidanceBase):
         else:
             upwind = zone == "upwind"
             wind_axis = upwind_heading(psi_tw) if upwind else psi_tw
-            cone = p.no_go_angle if upwind else p.dead_run_angle
+            # Board angle: the paper's cone, or the polar's best VMG angle where it is wider
+            # (SAIL_VMG_BOARDS, not in the paper): in light air this yacht makes its best VMG at
+            # 50-55 deg off the wind, with 35 % more speed than at 45 deg, which also carries it
+            # through its tacks.
+            tws = self._board_wind_speed(nav, dt)
+            cone = (self.seamanship.upwind_board_angle(tws) if upwind
+                    else self.seamanship.downwind_board_angle(tws))
             distance = p.tack_distance if upwind else p.gybe_distance
             # Board half angles: the paper's cone; the board on the leg's side of the wind axis
             # (zeta = near) is widened only where the leg lies within zigzag_min_crossing of the

@@ -98,6 +98,25 @@ class SpeedPolar:
         f = (twa - angles[j]) / (angles[j + 1] - angles[j])
         return (1.0 - f) * row[j] + f * row[j + 1]
 
+    def best_vmg_angle(self, true_wind_speed: float, upwind: bool = True,
+                       step: float = math.radians(0.5)) -> float:
+        """True wind angle of the best VMG board on a fine grid (continuous in the wind speed,
+        unlike the table's 5 deg columns), rad; cached per 0.05 m/s of wind."""
+        key = (round(true_wind_speed / 0.05), upwind)
+        cache = self.__dict__.setdefault("_vmg_cache", {})
+        if key not in cache:
+            tws = key[0] * 0.05
+            lo, hi = self.angles[0], self.angles[-1]
+            best, best_vmg = (lo if upwind else hi), -math.inf
+            n = int((hi - lo) / step) + 1
+            for i in range(n + 1):
+                twa = min(hi, lo + i * step)
+                vmg = self.speed(tws, twa) * math.cos(twa) * (1.0 if upwind else -1.0)
+                if vmg > best_vmg + 1e-12:
+                    best, best_vmg = twa, vmg
+            cache[key] = best
+        return cache[key]
+
     def best_vmg(self, true_wind_speed: float, upwind: bool = True) -> tuple:
         """The board of best velocity made good toward (upwind) or away from the wind.
 

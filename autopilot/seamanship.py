@@ -19,9 +19,10 @@ sheet ease fraction for the controller (``GuidanceOutput.sail_ease``):
     is inside the no-go cone (|heading - wind| < theta_max) or the steering has stalled (heading
     error over 30 deg with the yaw rate under 1 deg/s).
 ``irons``
-    heading ``theta_max + irons_bear_away`` off the wind on the side the bow is on (if the bow
-    swings through the wind the side follows it: never fight a fall-off), sheet fully eased while
-    the bow is within theta_max + 10 deg of the wind.
+    heading ``theta_max + irons_bear_away`` off the wind on the side the bow is on when irons
+    are detected (kept: a seaway swings the bow about the wind), sheet fully eased; going astern
+    the core reverses the helm. Once the bow is theta_max + 10 deg off the wind, on either side,
+    building on that side.
 ``building``
     the same heading with the controller's own trim, until U reaches ``irons_build_ratio`` of the
     polar speed at that angle (or ``irons_build_timeout``); then back to ``sailing``.
@@ -45,8 +46,9 @@ SAILING, IRONS, BUILDING = "sailing", "irons", "building"
 
 _FALL_OFF_MARGIN = math.radians(10.0)   # bow this far outside the cone: sheet back in
 _STALL_HEADING_ERROR = math.radians(30.0)
-_SIDE_SWITCH = math.radians(10.0)       # the bow this far on the other side: recover there
 _STALL_YAW_RATE = math.radians(1.0)
+_BEAR_AWAY_ERROR = math.radians(10.0)   # heading this much short of a bear-away: ease
+_BEAR_AWAY_EASE = 0.5                   # fraction of the attack angle eased then
 
 
 def _wrap(angle: float) -> float:
@@ -80,10 +82,27 @@ class Seamanship:
         self.tack_failed = False        # set for one period when a watched tack failed
 
     # ------------------------------------------------------------------------------------------
+    def upwind_board_angle(self, true_wind_speed: float) -> float:
+        """Angle off the wind of the upwind zigzag boards, rad: theta_max, or the polar's best
+        VMG angle where that is wider (SAIL_VMG_BOARDS; light air: 55 deg at 4 m/s)."""
+        p = self.params
+        if not p.vmg_boards:
+            return p.no_go_angle
+        best = self.polar.best_vmg_angle(true_wind_speed, upwind=True)
+        return best if best > p.no_go_angle else p.no_go_angle
+
+    def downwind_board_angle(self, true_wind_speed: float) -> float:
+        """Angle off the dead run of the downwind zigzag boards, rad: vartheta_max, or where the
+        polar's best downwind VMG lies further from the dead run (SAIL_VMG_BOARDS)."""
+        p = self.params
+        if not p.vmg_boards:
+            return p.dead_run_angle
+        best = math.pi - self.polar.best_vmg_angle(true_wind_speed, upwind=False)
+        return best if best > p.dead_run_angle else p.dead_run_angle
+
     def close_hauled_speed(self, true_wind_speed: float) -> float:
-        """Polar speed close-hauled (theta_max off the wind, where the zigzag boards lie) in this
-        wind, m/s."""
-        return self.polar.speed(true_wind_speed, self.params.no_go_angle)
+        """Polar speed on the upwind boards (:meth:`upwind_board_angle`) in this wind, m/s."""
+        return self.polar.speed(true_wind_speed, self.upwind_board_angle(true_wind_speed))
 
     def tack_speed(self, true_wind_speed: float) -> float:
         """Speed U a tack needs in this wind, m/s (see the module docstring)."""
@@ -171,11 +190,11 @@ class Seamanship:
                 events.append("irons")
                 changed = True
         if self.state == IRONS:
-            # The side follows the bow: if it falls off through the wind (by more than a wave's
-            # yaw), take that side.
-            if abs(off) > _SIDE_SWITCH and (1 if off > 0.0 else -1) != self.side:
-                self.side = 1 if off > 0.0 else -1
+            # The side is kept (a seaway swings the bow +-20 deg about the wind; following it
+            # flipped the helm every few seconds and the boat sailed astern for minutes), unless
+            # the bow has fallen right off on the other side: then build speed there.
             if abs(off) >= p.no_go_angle + _FALL_OFF_MARGIN:
+                self.side = 1 if off > 0.0 else -1
                 self._enter(BUILDING, time_s)
         elif self.state == BUILDING:
             target_angle = p.no_go_angle + p.irons_bear_away
@@ -187,7 +206,16 @@ class Seamanship:
             elif in_cone and slow:
                 self._enter(IRONS, time_s)       # lost it again: ease and fall off
         if self.state == SAILING:
-            return heading_ref, 0.0, changed
+            # Bearing away slowly (after a tack, at a start): with the bow near the wind, the boat
+            # under the tack speed and the heading asked for further off the wind, half the
+            # sail's attack goes, so its weather helm does not hold the bow up against the rudder.
+            ease = 0.0
+            ref_off = _wrap(heading_ref - wind_from)
+            if (speed < self.tack_speed(true_wind_speed)
+                    and abs(off) < p.no_go_angle + _FALL_OFF_MARGIN
+                    and ref_off * off > 0.0 and abs(ref_off) > abs(off) + _BEAR_AWAY_ERROR):
+                ease = _BEAR_AWAY_EASE
+            return heading_ref, ease, changed
         heading_out = _wrap(wind_from + self.side * (p.no_go_angle + p.irons_bear_away))
         ease = 1.0 if self.state == IRONS else 0.0
         return heading_out, ease, changed

@@ -57,7 +57,8 @@ class GuidanceOutput:
     events: tuple = ()           # "tack", "gybe", "waypoint_reached:<i>", "mission_complete",
     #                              "irons", "irons_recovered", "tack_failed"
     mission_complete: bool = False
-    sail_ease: float = 0.0       # 0..1: ease the sheet this fraction toward fully eased (irons)
+    sail_ease: float = 0.0       # seamanship: 0 none; (0, 1) take this fraction of the sail's
+    #                              attack angle away (bearing away slowly); 1 sheet fully out
     recovery: str = "sailing"    # seamanship state: "sailing" | "irons" | "building"
 
 

@@ -60,8 +60,14 @@ def test_tack_speed_comes_from_the_polar_and_grows_with_the_wind():
     speeds = [s.tack_speed(w) for w in (4.0, 8.5, 14.0)]
     assert speeds == sorted(speeds) and speeds[0] < speeds[-1]
     for w, need in zip((4.0, 8.5, 14.0), speeds):
+        board = max(p.no_go_angle, s.polar.best_vmg_angle(w))        # SAIL_VMG_BOARDS
+        assert s.upwind_board_angle(w) == pytest.approx(board)
         assert need == pytest.approx(max(p.tack_min_speed,
-                                         p.tack_speed_ratio * s.polar.speed(w, p.no_go_angle)))
+                                         p.tack_speed_ratio * s.polar.speed(w, board)))
+    # Light air: the boards open to the polar's best VMG angle; strong wind: theta_max.
+    assert s.upwind_board_angle(4.0) > p.no_go_angle + 5 * DEG
+    assert s.upwind_board_angle(14.0) == p.no_go_angle
+    assert Seamanship(GuidanceParams(vmg_boards=False)).upwind_board_angle(4.0) == p.no_go_angle
     assert Seamanship(GuidanceParams(tack_speed_ratio=0.0)).tack_speed(14.0) == p.tack_min_speed
 
 
@@ -100,12 +106,13 @@ def test_irons_recovery_follows_the_bow_builds_speed_and_hands_back():
     s = Seamanship(p)
     _, events, t = run_seamanship(s, 10 * DEG, 0.2, p.irons_time + 1)
     assert events == ["irons"] and s.side == 1
-    # The bow falls off the other way, through the wind: the side follows it.
+    # A wave swings the bow through the wind: the side is kept.
     out, events, t = run_seamanship(s, -15 * DEG, 0.2, 1.0, t0=t)
-    assert s.side == -1 and out[0] == pytest.approx(-(p.no_go_angle + p.irons_bear_away))
+    assert s.side == 1 and out[0] == pytest.approx(p.no_go_angle + p.irons_bear_away)
     assert out[1] == 1.0
-    # Bow well off the wind: the sheet comes back in, speed builds on the recovery heading.
+    # The bow falls right off on the other side: the sheet comes back in, speed builds there.
     out, events, t = run_seamanship(s, -60 * DEG, 1.0, 2.0, t0=t)
+    assert s.side == -1 and out[0] == pytest.approx(-(p.no_go_angle + p.irons_bear_away))
     assert s.state == "building" and out[1] == 0.0
     target = p.irons_build_ratio * s.polar.speed(8.5, p.no_go_angle + p.irons_bear_away)
     out, events, t = run_seamanship(s, -80 * DEG, target + 0.1, 0.5, t0=t, heading_ref=0.3)

@@ -13,6 +13,12 @@
   over a long lockstep run (default 4 simulated hours, ``--hours``) with gusts and waves on
   repeated legs, from the end of the warm-up to the end, target <= 5 MB; and the loop's timing
   at the start and at the end of the run (docs/faults.md).
+- ``campaign``: the envelope campaigns of ``tools.campaign`` on one small spec (the 300 m leg of
+  ``missions/campaigns/short_leg.yaml``, 16 runs): ``campaign_runs_per_core_minute`` (all local
+  workers), ``campaign_speedup`` from 1 worker to all (``campaign_workers``; close to linear only on
+  an otherwise idle machine), ``campaign_dask_overhead_pct``, the wall time of ``--dask local`` against the process
+  pool on the same spec, LocalCluster start-up included (``campaign_dask_startup_s`` alone).
+  About a minute on 2 cores, so ``all`` includes it.
 """
 from __future__ import annotations
 
@@ -66,7 +72,7 @@ def bench_control(steps=20000, rtf=True):
 
     sc = load_scenario(RECTANGLE)
     sim = Simulation(sc.initial_state, sc.home_lat_deg, sc.home_lon_deg, sc.environment,
-                     sc.sensors, seed=1, physics_dt=sc.physics_dt_s)
+                     sc.sensors, sc.actuators, seed=1, physics_dt=sc.physics_dt_s)
     core = AutopilotCore(CoreConfig(sc.home_lat_deg, sc.home_lon_deg))
     core.set_mission(sc.waypoints, sc.set_speed_mps)
     per = int(round(1.0 / (sc.control_rate_hz * sc.physics_dt_s)))
@@ -344,7 +350,68 @@ def _read_json(path):
         return {}
 
 
-FAMILIES = {"plant": bench_plant, "control": bench_control, "hil": bench_hil, "soak": bench_soak}
+#: The campaign benchmark's spec: 16 short runs (a 300 m leg, 8 true-wind angles, 2 speeds).
+CAMPAIGN_SPEC = {
+    "name": "bench",
+    "scenarios": [os.path.join(MISSIONS, "campaigns", "short_leg.yaml")],
+    "controllers": ["paper"],
+    "wind": {"speeds_mps": [7, 10],
+             "directions": {"twa_deg": [45, 60, 75, 90, 110, 130, 150, 170], "leg": 0}},
+    "sea_states": [3],
+    "seeds": [1],
+}
+
+
+def bench_campaign(workers=None):
+    """Envelope campaigns (``tools.campaign``) on :data:`CAMPAIGN_SPEC`: the process pool with one
+    worker and with every local core, and a Dask LocalCluster with every core.
+
+    Returns
+    -------
+    dict
+        ``campaign_runs``, ``campaign_workers``, ``campaign_wall_1_s``, ``campaign_wall_n_s``,
+        ``campaign_runs_per_core_minute`` (all workers: runs / (wall x workers) x 60),
+        ``campaign_runs_per_core_minute_1`` (one worker), ``campaign_speedup`` (wall 1 / wall
+        all), ``campaign_dask_wall_s`` (LocalCluster start-up included),
+        ``campaign_dask_startup_s``, ``campaign_dask_overhead_pct`` (dask wall against the pool
+        wall, all workers), ``campaign_dask_run_overhead_pct`` (start-up excluded),
+        ``campaign_tables_identical`` (the three tables agree, wall columns aside),
+        ``campaign_load_avg_before`` (the 1-minute load average at the start: other work on
+        the machine lowers the speed-up).
+    """
+    import tempfile
+
+    from tools.campaign import canonical_rows, parse_spec, read_table, run_campaign
+    from tools.campaign.runner import default_workers
+
+    n = int(workers or default_workers())
+    spec = parse_spec(CAMPAIGN_SPEC, path=os.path.join(MISSIONS, "campaigns", "bench.yaml"))
+    res = {"campaign_load_avg_before": round(os.getloadavg()[0], 2)}
+    with tempfile.TemporaryDirectory() as tmp:
+        one = run_campaign(spec, os.path.join(tmp, "one"), workers=1)
+        alln = run_campaign(spec, os.path.join(tmp, "all"), workers=n)
+        dask = run_campaign(spec, os.path.join(tmp, "dask"), workers=n, dask="local")
+        tables = [canonical_rows(read_table(os.path.join(tmp, d))) for d in ("one", "all", "dask")]
+    runs = one["ran"]
+    res["campaign_runs"] = runs
+    res["campaign_workers"] = n
+    res["campaign_wall_1_s"] = round(one["wall_s"], 2)
+    res["campaign_wall_n_s"] = round(alln["wall_s"], 2)
+    res["campaign_runs_per_core_minute_1"] = round(runs / one["wall_s"] * 60.0, 1)
+    res["campaign_runs_per_core_minute"] = round(runs / (alln["wall_s"] * n) * 60.0, 1)
+    res["campaign_speedup"] = round(one["wall_s"] / alln["wall_s"], 2)
+    res["campaign_dask_wall_s"] = round(dask["wall_s"], 2)
+    res["campaign_dask_startup_s"] = round(dask["engine_startup_s"], 2)
+    res["campaign_dask_overhead_pct"] = round(100.0 * (dask["wall_s"] / alln["wall_s"] - 1.0), 1)
+    res["campaign_dask_run_overhead_pct"] = round(
+        100.0 * ((dask["wall_s"] - dask["engine_startup_s"]) / alln["wall_s"] - 1.0), 1)
+    res["campaign_completed"] = one["completed"]
+    res["campaign_tables_identical"] = tables[0] == tables[1] == tables[2]
+    return res
+
+
+FAMILIES = {"plant": bench_plant, "control": bench_control, "hil": bench_hil, "soak": bench_soak,
+            "campaign": bench_campaign}
 
 
 def main(argv=None):
@@ -354,6 +421,8 @@ def main(argv=None):
     ap.add_argument("--json", default=None, help="also write the numbers to this JSON file")
     ap.add_argument("--hours", type=float, default=4.0,
                     help="soak: simulated hours of the run (default 4)")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="campaign: local workers of the 'all workers' runs (default: every core)")
     args = ap.parse_args(argv)
     if not (math.isfinite(args.hours) and args.hours > 0):
         ap.error("--hours must be positive")
@@ -361,7 +430,12 @@ def main(argv=None):
     results = {}
     for name in names:
         print(f"[bench] {name} ...", file=sys.stderr, flush=True)
-        r = bench_soak(args.hours) if name == "soak" else FAMILIES[name]()
+        if name == "soak":
+            r = bench_soak(args.hours)
+        elif name == "campaign":
+            r = bench_campaign(args.workers)
+        else:
+            r = FAMILIES[name]()
         for k, v in r.items():
             print(f"{k}: {v}")
         results.update(r)

@@ -24,6 +24,8 @@ import os
 import sys
 import time
 
+import numpy as np
+
 from autopilot.core import CONTROLLERS, AutopilotCore, CoreConfig
 from autopilot.process import deliver_record
 from mavlink_bridge.vehicle_link import ActuatorCommandRecord, quantise
@@ -75,7 +77,7 @@ class Progress:
 
 
 def run_in_process(scenario, controller=None, seed=None, csv_path=None, progress=False,
-                   max_time_s=None):
+                   max_time_s=None, wall_timeout_s=None):
     """Sail a scenario with the simulator and the autopilot core in this process.
 
     Parameters
@@ -91,18 +93,25 @@ def run_in_process(scenario, controller=None, seed=None, csv_path=None, progress
         Show progress on stderr.
     max_time_s : float or None
         Override of the scenario's time limit, s.
+    wall_timeout_s : float or None
+        Wall-clock limit of the run, s (None: none); checked every control period.
 
     Returns
     -------
     dict
         The run summary (see :func:`summarise`).
+
+    Raises
+    ------
+    TimeoutError
+        When the run takes longer than ``wall_timeout_s`` of wall time.
     """
     sc = scenario
     controller = controller or sc.controller
     seed = sc.seed if seed is None else int(seed)
     max_time = sc.max_time_s if max_time_s is None else float(max_time_s)
     sim = Simulation(sc.initial_state, sc.home_lat_deg, sc.home_lon_deg, sc.environment,
-                     sc.sensors, seed=seed, physics_dt=sc.physics_dt_s)
+                     sc.sensors, sc.actuators, seed=seed, physics_dt=sc.physics_dt_s)
     core = AutopilotCore(CoreConfig(sc.home_lat_deg, sc.home_lon_deg, controller=controller,
                                     guidance=sc.guidance, gains=sc.gains))
     core.set_mission([(n, e, sc.acceptance_radius_m) for n, e in sc.waypoints], sc.set_speed_mps)
@@ -122,6 +131,9 @@ def run_in_process(scenario, controller=None, seed=None, csv_path=None, progress
         for m in sim.sample():
             deliver(core, m)
         if step % steps_per_control == 0:
+            if wall_timeout_s is not None and time.perf_counter() - wall0 > wall_timeout_s:
+                recorder.close()
+                raise TimeoutError(f"wall time limit of {wall_timeout_s:g} s exceeded")
             out = core.step(t)
             sim.command(*quantised_command(out, t))
             g = core.last_guidance
@@ -150,6 +162,7 @@ class TimeSeries:
     def __init__(self, csv_path=None):
         self.cols = {k: [] for k in self.KEEP}
         self.max_heel = 0.0
+        self.theta_norm_range = (math.inf, -math.inf)   # ||theta|| of Eq. (39), paper controller
         self._fh = None
         if csv_path:
             os.makedirs(os.path.dirname(os.path.abspath(csv_path)), exist_ok=True)
@@ -184,6 +197,10 @@ class TimeSeries:
         for k in self.KEEP:
             self.cols[k].append(row[k])
         self.max_heel = max(self.max_heel, abs(s[2]))
+        norm = sig.get("theta_norm")
+        if norm is not None and math.isfinite(norm):
+            low, high = self.theta_norm_range
+            self.theta_norm_range = (min(low, norm), max(high, norm))
         if self._fh:
             self._csv.writerow([f"{row[c]:.6g}" if isinstance(row[c], float) else row[c]
                                 for c in COLUMNS])
@@ -192,6 +209,45 @@ class TimeSeries:
         if self._fh:
             self._fh.close()
             self._fh = None
+
+
+def _finite_or_none(x):
+    return float(x) if math.isfinite(x) else None
+
+
+def max_mean_heel_deg(t, heel, window_s=10.0):
+    """Largest |mean heel| over any ``window_s`` window, deg: the heel the sail trim sets, without
+    the wave roll about it (the instantaneous maximum is ``max_heel_deg``)."""
+    if len(t) < 2:
+        return math.degrees(max((abs(h) for h in heel), default=0.0))
+    h = np.asarray(heel, float)
+    dt = float(t[1]) - float(t[0])
+    n = max(1, int(round(window_s / dt))) if dt > 0 else 1
+    if n >= len(h):
+        return math.degrees(abs(float(h.mean())))
+    csum = np.concatenate(([0.0], np.cumsum(h)))
+    means = (csum[n:] - csum[:-n]) / n
+    return math.degrees(float(np.max(np.abs(means))))
+
+
+def add_polar_times(sc, legs):
+    """Per leg: ``polar_time_s``, the time the speed polar (autopilot/polar.yaml) predicts for it
+    in the scenario's mean wind, on the best boards (VMG toward the leg's end), and
+    ``time_ratio`` = duration / polar time. The first leg starts where the boat starts."""
+    from autopilot.polar import SpeedPolar
+    polar = SpeedPolar.from_yaml()
+    wind = (sc.environment or {}).get("wind") or {}
+    tws = float(wind.get("speed_mps", 8.5))
+    wind_from = math.radians(float(wind.get("from_deg", 180.0)))
+    for leg in legs:
+        start = (sc.initial_state[0], sc.initial_state[1]) if leg["from"] == 0 else leg["from_ne"]
+        end = leg["to_ne"]
+        dn, de = end[0] - start[0], end[1] - start[1]
+        length = math.hypot(dn, de)
+        polar_time = polar.leg_time(length, math.atan2(de, dn) - wind_from, tws)
+        leg["polar_time_s"] = polar_time
+        leg["time_ratio"] = leg["duration_s"] / polar_time if polar_time > 0 else None
+    return legs
 
 
 def summarise(sc, controller, seed, ts, events, complete_time, sim_time, wall, csv_path):
@@ -216,8 +272,8 @@ def summarise(sc, controller, seed, ts, events, complete_time, sim_time, wall, c
     u_m = sc.set_speed_mps if controller == "paper" else None
     metrics = eq53_metrics(c["t"], c["surge"], c["heel"], c["rudder_cmd"], c["sail_angle_cmd"],
                            sc.metrics_start_s, sc.metrics_end_s, u_m)
-    legs = leg_metrics(c["t"], c["north"], c["east"], c["leg"], c["zone"], sc.waypoints,
-                       tacks_by_leg)
+    legs = add_polar_times(sc, leg_metrics(c["t"], c["north"], c["east"], c["leg"], c["zone"],
+                                           sc.waypoints, tacks_by_leg))
     return {
         "scenario": sc.name, "controller": controller, "seed": seed,
         "mission_complete": complete_time is not None,
@@ -228,6 +284,9 @@ def summarise(sc, controller, seed, ts, events, complete_time, sim_time, wall, c
         "tacks": sum(d["tacks"] for d in tacks_by_leg.values()),
         "gybes": sum(d["gybes"] for d in tacks_by_leg.values()),
         "max_heel_deg": math.degrees(ts.max_heel),
+        "max_mean_heel_deg": max_mean_heel_deg(c["t"], c["heel"]),
+        "theta_norm_min": _finite_or_none(getattr(ts, "theta_norm_range", (math.inf,))[0]),
+        "theta_norm_max": _finite_or_none(getattr(ts, "theta_norm_range", (0, -math.inf))[1]),
         "set_speed_mps": sc.set_speed_mps,
         "metrics": metrics, "legs": legs,
         "events": [{"t": t, "leg": leg, "event": ev} for t, leg, ev in events],
