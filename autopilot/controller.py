@@ -280,6 +280,7 @@ class PaperControllerParams:
     yaw_rate_filter_tau: float = 0.0  # s, [0, 10]; yaw rate in r_e (0 = none)
     # --- fuzzy basis (8)-(12), note 14
     fuzzy_width_spacings: float = 0.3  # rule spacings, [0.25, 10]; Gaussian width z_i
+    fuzzy_enabled: bool = True        # research switch: False sets ||theta|| = 0 in (39)
     fuzzy_layout: str = "envelope"    # research switch: "envelope" (rules spread through the
     #                                   sailing envelope) or "diagonal" (the first version)
     # --- lift fits (6) and maximum-drive trim, from tools.fit_lift
@@ -368,7 +369,7 @@ PAPER_PARAMETERS: tuple = (
 )
 #: Fields that choose a variant of the method for studies (ablations), set in gains files and
 #: scenarios, not exposed to the ground station as vehicle parameters.
-RESEARCH_SWITCHES = ("fuzzy_layout", "online_gains")
+RESEARCH_SWITCHES = ("fuzzy_enabled", "fuzzy_layout", "online_gains")
 PAPER_PARAMETER_NAMES: dict = {row[0]: (row[1], row[3]) for row in PAPER_PARAMETERS}
 """name -> (field, scale): field value = protocol value * scale."""
 
@@ -760,7 +761,7 @@ class PaperController:
         r_e = beta_r_next - yaw_rate_used
 
         # (39): robust fuzzy damping functions; ||xi||_2 of a scalar is its magnitude.
-        theta_norm = self.basis.norm(u, v, roll_rate, r)
+        theta_norm = self.basis.norm(u, v, roll_rate, r) if p.fuzzy_enabled else 0.0
         xi_u = 0.25 * v * v + r * r
         xi_r = 0.25 * u * u + v * v
         phi_u = 1.0 + xi_u + theta_norm

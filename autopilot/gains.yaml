@@ -66,6 +66,7 @@ paper:
   surge_filter_tau: {value: 0.5, unit: s, reason: "on top of the navigation estimator's 0.5 s; with the low surge gain above the wave-frequency surge barely moves the sail, and less lag helps the loop (MAS 0.101 -> 0.099 against 1.5 s)"}
   yaw_rate_filter_tau: {value: 0.0, unit: s, reason: "off: filtering r adds phase lag in the rate loop and made the rudder busier, not calmer"}
   fuzzy_width_spacings: {value: 0.3, unit: rule spacings, reason: "note 14: the 21 rules are spread through the sailing envelope (fuzzy_layout envelope); widths of 0.3 mean spacings make ||theta|| range over 0.4-1.0 as the state moves (at 2 spacings on the paper's diagonal it was a constant 0.531)"}
+  fuzzy_enabled: {value: true, unit: bool, reason: "research switch for the ablation (docs/controller.md): false sets ||theta|| = 0 in the damping functions (39)"}
   fuzzy_layout: {value: envelope, unit: "-", reason: "research switch: envelope (Halton centres through u [-1, 7] m/s, v [-1.5, 1.5] m/s, p [-0.5, 0.5] rad/s, r [-0.3, 0.3] rad/s) or diagonal (the first version on the paper's box)"}
   gain_filter_tau: {value: 10.0, unit: s, reason: "the online g_u, g_r of (30) follow the wind and the boat speed, not the wave-period swing of the vane and the log (unfiltered, MTV of the sheet doubled on the comparative leg)"}
   online_gains: {value: true, unit: bool, reason: "Eq. (30) evaluated each step from the measured apparent wind speed, beta_ws of (31) and the boat speed; the adaptive laws (42) anchor on its inverse"}

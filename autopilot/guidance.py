@@ -119,6 +119,12 @@ class GuidanceParams:
         doc="hysteresis of the leg-zone classification (note 9): a zone is left only when the leg "
             "is outside its cone by more than this, and entered mid-leg only when inside by more "
             "than this; a few degrees above the wobble of the filtered true-wind direction")
+    zone_leeway: float = _param(
+        math.radians(5.0), "rad", 0.0, math.radians(20.0), "ZONE_LEEWAY_DEG", scale=_DEG,
+        doc="a leg is upwind (zigzagged) when it lies within the upwind board angle plus this of "
+            "the wind: with the heading held at the board angle (SAIL_CONE_HDG) the course lies "
+            "the leeway further off, so a leg exactly on the cone cannot be held by ILOS (its "
+            "cross-track error grew to leeward, RMS 5-20 m, on legs 45 deg off the wind)")
     zigzag_min_crossing: float = _param(
         math.radians(5.0), "rad", 0.0, math.radians(15.0), "ZZ_CROSS_DEG", scale=_DEG,
         doc="least angle at which the zigzag board on the leg's side of the wind crosses the "
@@ -830,6 +836,15 @@ class _GuidanceBase(ABC):
             self._too_slow_to_tack = True
         self._may_tack = not self._too_slow_to_tack
 
+    def _zone_cones(self) -> tuple[float, float]:
+        """Half angles of the upwind and downwind cones for the leg zones, rad: the boards'
+        angles (SAIL_VMG_BOARDS) in the low-passed wind, the upwind one widened by
+        ZONE_LEEWAY_DEG, since a leg is only sailable straight if its COURSE is, and the heading
+        cannot come closer to the wind than the boards (cone_on_heading)."""
+        tws = self._board_tws if self._board_tws is not None else 0.0
+        return (self.seamanship.upwind_board_angle(tws) + self.params.zone_leeway,
+                self.seamanship.downwind_board_angle(tws))
+
     def _board_wind_speed(self, nav: NavState, dt: float) -> float:
         """True wind speed for the board angles, low-passed over WIND_ZONE_TAU (a gust must not
         swing the boards), m/s."""
@@ -883,7 +898,7 @@ class _GuidanceBase(ABC):
         if self._wind_zone.valid:
             zone = classify_leg_zone(following.path_angle,
                                      true_wind_toward(self._wind_zone.direction),
-                                     p.no_go_angle, p.dead_run_angle)
+                                     *self._zone_cones())
             if zone != "crosswind":
                 return 0.0
         turn = abs(wrap_angle(following.path_angle - leg.path_angle))
@@ -998,6 +1013,7 @@ class CompositeILOS(_GuidanceBase):
         """
         p = self.params
         speed, beta, events, switched = self._begin(nav, dt)
+        self._board_wind_speed(nav, dt)
         first = self._zone is None
         if switched:
             # New leg: zone decided afresh, zeta re-initialised, ILOS integral reset.
@@ -1015,7 +1031,7 @@ class CompositeILOS(_GuidanceBase):
         previous = self._zone
         if self._wind_zone.valid:
             zone = classify_leg_zone(psi_r, true_wind_toward(self._wind_zone.direction),
-                                     p.no_go_angle, p.dead_run_angle, p.zone_margin,
+                                     *self._zone_cones(), p.zone_margin,
                                      previous if self._zone_from_wind else None)
             self._zone_from_wind = True
         else:
@@ -1037,7 +1053,7 @@ class CompositeILOS(_GuidanceBase):
             # (SAIL_VMG_BOARDS, not in the paper): in light air this yacht makes its best VMG at
             # 50-55 deg off the wind, with 35 % more speed than at 45 deg, which also carries it
             # through its tacks.
-            tws = self._board_wind_speed(nav, dt)
+            tws = self._board_tws
             cone = (self.seamanship.upwind_board_angle(tws) if upwind
                     else self.seamanship.downwind_board_angle(tws))
             distance = p.tack_distance if upwind else p.gybe_distance

@@ -17,15 +17,17 @@ sheet ease fraction for the controller (``GuidanceOutput.sail_ease``):
     pass through. Irons are detected when, for ``irons_time``, the speed U is below
     ``irons_speed_ratio`` of the polar's close-hauled speed in the present wind and either the bow
     is inside the no-go cone (|heading - wind| < theta_max) or the steering has stalled (heading
-    error over 30 deg with the yaw rate under 1 deg/s).
+    error over 30 deg with the yaw rate under 1 deg/s), and the bow has not fallen off by 10 deg
+    or more over that time.
 ``irons``
     heading ``theta_max + irons_bear_away`` off the wind on the side the bow is on when irons
     are detected (kept: a seaway swings the bow about the wind), sheet fully eased; going astern
-    the core reverses the helm. Once the bow is theta_max + 10 deg off the wind, on either side,
-    building on that side.
+    the core reverses the helm. Once the bow is out of the cone, on either side, building on
+    that side.
 ``building``
-    the same heading with the controller's own trim, until U reaches ``irons_build_ratio`` of the
-    polar speed at that angle (or ``irons_build_timeout``); then back to ``sailing``.
+    15 deg free of the upwind boards, with the controller's own trim, until U reaches the tack speed (or
+    ``irons_build_ratio`` of the polar speed at that angle, if less; or ``irons_build_timeout``);
+    then back to ``sailing``.
 
 Tacks: :meth:`tack_speed` is the speed a tack needs, ``tack_speed_ratio`` of the polar's
 close-hauled speed in the present wind, never below ``tack_min_speed``. :meth:`tack_started`
@@ -49,6 +51,8 @@ _STALL_HEADING_ERROR = math.radians(30.0)
 _STALL_YAW_RATE = math.radians(1.0)
 _BEAR_AWAY_ERROR = math.radians(10.0)   # heading this much short of a bear-away: ease
 _BEAR_AWAY_EASE = 0.5                   # fraction of the attack angle eased then
+_BUILD_FREE = math.radians(15.0)        # building speed this far off the boards
+_FALLING_OFF = math.radians(10.0)       # bow this much further off over IRONS_TIME: not irons
 
 
 def _wrap(angle: float) -> float:
@@ -77,6 +81,7 @@ class Seamanship:
         self.state = SAILING
         self.side = 0                   # +1: bow clockwise of the wind (wind on the port bow)
         self._suspect_since = None      # time irons conditions started to hold, s
+        self._suspect_off = 0.0         # |heading - wind| then, rad
         self._state_since = 0.0
         self._tack = None               # (start time, new side) of the tack being watched
         self.tack_failed = False        # set for one period when a watched tack failed
@@ -172,9 +177,17 @@ class Seamanship:
                 self._tack = None
                 self.tack_failed = True
                 events.append("tack_failed")
+        # Not while the bow is falling off: the boat coming out by itself (a start head to wind,
+        # the end of a slow tack) has its bow further from the wind at the end of IRONS_TIME
+        # than at its start by _FALLING_OFF (the yaw rate itself swings with every wave).
         if slow and (in_cone or stalled):
             if self._suspect_since is None:
                 self._suspect_since = time_s
+                self._suspect_off = abs(off)
+            elif (time_s - self._suspect_since >= p.irons_time
+                  and abs(off) > self._suspect_off + _FALLING_OFF):
+                self._suspect_since = time_s          # still falling off: watch again
+                self._suspect_off = abs(off)
         else:
             self._suspect_since = None
 
@@ -193,22 +206,35 @@ class Seamanship:
             # The side is kept (a seaway swings the bow +-20 deg about the wind; following it
             # flipped the helm every few seconds and the boat sailed astern for minutes), unless
             # the bow has fallen right off on the other side: then build speed there.
-            if abs(off) >= p.no_go_angle + _FALL_OFF_MARGIN:
+            if abs(off) >= p.no_go_angle:
                 self.side = 1 if off > 0.0 else -1
                 self._enter(BUILDING, time_s)
         elif self.state == BUILDING:
-            target_angle = p.no_go_angle + p.irons_bear_away
-            built = speed >= p.irons_build_ratio * self.polar.speed(true_wind_speed, target_angle)
+            target_angle = self.upwind_board_angle(true_wind_speed) + _BUILD_FREE
+            # Enough way on to sail the law's heading (and tack if it asks): the tack speed, or
+            # IRONS_BUILD of the polar speed on the recovery heading if that is less. (The first
+            # version held the recovery heading to IRONS_BUILD of the polar there, which on a
+            # reach takes the boat 100 m across a 40 m corridor.)
+            need = min(self.tack_speed(true_wind_speed),
+                       p.irons_build_ratio * self.polar.speed(true_wind_speed, target_angle))
+            built = speed >= need
             if built or time_s - self._state_since > p.irons_build_timeout:
                 self._enter(SAILING, time_s)
                 events.append("irons_recovered")
                 changed = True
             elif in_cone and slow:
                 self._enter(IRONS, time_s)       # lost it again: ease and fall off
-        if self.state == SAILING:
-            # Bearing away slowly (after a tack, at a start): with the bow near the wind, the boat
-            # under the tack speed and the heading asked for further off the wind, half the
-            # sail's attack goes, so its weather helm does not hold the bow up against the rudder.
+        if self.state == BUILDING:
+            # Speed is built a little free of the boards, not on the 80 deg of the fall-off: on a
+            # reach the boat crossed a 40 m corridor before it had the way to tack. The sheet
+            # comes in once the bow is out of the cone (later, the boat lost the way it had).
+            angle = self.upwind_board_angle(true_wind_speed) + _BUILD_FREE
+            heading_ref = _wrap(wind_from + self.side * angle)
+        if self.state in (SAILING, BUILDING):
+            # Bearing away slowly (after a tack, at a start, building): with the bow near the
+            # wind, the boat under the tack speed and the heading asked for further off the wind,
+            # half the sail's attack goes, so its weather helm does not hold the bow up against
+            # the rudder.
             ease = 0.0
             ref_off = _wrap(heading_ref - wind_from)
             if (speed < self.tack_speed(true_wind_speed)

@@ -149,11 +149,21 @@ def test_ilos_sideslip_compensation_and_integral():
 # ---------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("leg_deg", [0.0, 63.0, 180.0, -117.0])
 @pytest.mark.parametrize("side", [+1, -1])
-def test_zone_at_cone_boundaries_both_tacks(leg_deg, side):
-    p = GuidanceParams()
+@pytest.mark.parametrize("paper_cones", [False, True])
+def test_zone_at_cone_boundaries_both_tacks(leg_deg, side, paper_cones):
+    # The zone cones: the boards' angles in the wind (SAIL_VMG_BOARDS), the upwind one widened by
+    # ZONE_LEEWAY_DEG; with both off, the paper's theta_max and vartheta_max.
+    p = (GuidanceParams(vmg_boards=False, zone_leeway=0.0) if paper_cones
+         else GuidanceParams())
     psi_r = leg_deg * DEG
     eps = 1e-6
-    theta, vartheta = p.no_go_angle, p.dead_run_angle
+    board = CompositeILOS(p).seamanship
+    theta = board.upwind_board_angle(WIND_SPEED) + p.zone_leeway
+    vartheta = board.downwind_board_angle(WIND_SPEED)
+    if paper_cones:
+        assert (theta, vartheta) == (p.no_go_angle, p.dead_run_angle)
+    else:
+        assert theta == pytest.approx(p.no_go_angle + 5 * DEG)       # 45 deg boards at 8.5 m/s
     cases = [
         (psi_r, "upwind"),                                   # dead upwind
         (psi_r + side * (theta - eps), "upwind"),            # just inside the no-go cone
@@ -196,7 +206,9 @@ def test_zone_hysteresis_boundaries():
 @pytest.mark.parametrize("side", [+1, -1])
 def test_zone_follows_wind_shifts_only_beyond_margin(side):
     # Leg north; wind shifts step by step (no extra zone filtering, so each step acts at once).
-    g = CompositeILOS(GuidanceParams(wind_zone_time_constant=0.0))
+    # The paper's cone (45 deg), margin 5 deg.
+    g = CompositeILOS(GuidanceParams(wind_zone_time_constant=0.0, vmg_boards=False,
+                                     zone_leeway=0.0))
     g.set_path([(0.0, 0.0), (5000.0, 0.0)])
     sequence = [(40, "upwind"), (48, "upwind"), (52, "crosswind"), (44, "crosswind"),
                 (41, "crosswind"), (39, "upwind"), (0, "upwind")]

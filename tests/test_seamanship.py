@@ -112,9 +112,11 @@ def test_irons_recovery_follows_the_bow_builds_speed_and_hands_back():
     assert out[1] == 1.0
     # The bow falls right off on the other side: the sheet comes back in, speed builds there.
     out, events, t = run_seamanship(s, -60 * DEG, 1.0, 2.0, t0=t)
-    assert s.side == -1 and out[0] == pytest.approx(-(p.no_go_angle + p.irons_bear_away))
+    # Speed is built 15 deg free of the boards, not on the 80 deg of the fall-off.
+    build_angle = s.upwind_board_angle(8.5) + 15 * DEG
+    assert s.side == -1 and out[0] == pytest.approx(-build_angle)
     assert s.state == "building" and out[1] == 0.0
-    target = p.irons_build_ratio * s.polar.speed(8.5, p.no_go_angle + p.irons_bear_away)
+    target = min(s.tack_speed(8.5), p.irons_build_ratio * s.polar.speed(8.5, build_angle))
     out, events, t = run_seamanship(s, -80 * DEG, target + 0.1, 0.5, t0=t, heading_ref=0.3)
     assert events == ["irons_recovered"] and s.state == "sailing"
     assert out[0] == 0.3 and out[1] == 0.0            # the guidance law's heading again

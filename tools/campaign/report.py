@@ -243,6 +243,78 @@ def _rate(rows):
     return n, ok, inc, err, (100.0 * ok / n if n else math.nan)
 
 
+#: The envelope criteria (docs/seamanship.md): a tacking or gybing leg stays within its zigzag
+#: distance + CORRIDOR_MARGIN_M of the line once joined; a crosswind leg's cross-track RMS is at
+#: most CROSSWIND_RMS_M; no leg takes more than TIME_RATIO_MAX times its polar time.
+CORRIDOR_MARGIN_M = 15.0
+CROSSWIND_RMS_M = 3.0
+TIME_RATIO_MAX = 2.0
+
+
+def envelope_faults(r):
+    """The envelope criteria a run misses (empty: it passes): ``incomplete`` (or ``error``),
+    ``corridor leg<i>``, ``rms leg<i>``, ``time leg<i>``."""
+    if r["status"] != "completed":
+        return [r["status"]]
+    from autopilot.guidance import GuidanceParams
+    overrides = {k[len("param.guidance."):]: v for k, v in r.items()
+                 if k.startswith("param.guidance.") and v is not None}
+    try:
+        g = GuidanceParams.from_dict(overrides)
+    except ValueError:
+        g = GuidanceParams()
+    faults = []
+    for i in range(int(r.get("n_waypoints") or 1) - 1):
+        zone = r.get(f"leg{i}_zone")
+        if zone is None:
+            continue
+        xte, rms = r.get(f"leg{i}_max_abs_xte_m"), r.get(f"leg{i}_xte_rms_m")
+        if zone in ("upwind", "downwind"):
+            limit = (g.tack_distance if zone == "upwind" else g.gybe_distance) + CORRIDOR_MARGIN_M
+            if xte is not None and not math.isnan(xte) and xte > limit:
+                faults.append(f"corridor leg{i}")
+        elif rms is not None and not math.isnan(rms) and rms > CROSSWIND_RMS_M:
+            faults.append(f"rms leg{i}")
+        ratio = r.get(f"leg{i}_time_ratio")
+        if ratio is not None and not math.isnan(ratio) and ratio > TIME_RATIO_MAX:
+            faults.append(f"time leg{i}")
+    return faults
+
+
+def envelope_section(rows):
+    """Markdown lines: the envelope criteria per scenario and controller, and the runs that miss
+    them with the criteria they miss."""
+    lines = ["## Envelope criteria", "",
+             f"Completed; tacking/gybing legs within d_c + {CORRIDOR_MARGIN_M:g} m once joined; "
+             f"crosswind cross-track RMS <= {CROSSWIND_RMS_M:g} m; every leg within "
+             f"{TIME_RATIO_MAX:g} x its polar time (docs/seamanship.md).", "",
+             "| scenario | controller | runs | completed | corridor ok | crosswind RMS ok | "
+             "time ok | all criteria |", "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    missing = []
+    for (sc, c), sub in sorted(_groups_2(rows).items()):
+        counts = {"completed": 0, "corridor": 0, "rms": 0, "time": 0, "all": 0}
+        for r in sub:
+            f = envelope_faults(r)
+            if r["status"] == "completed":
+                counts["completed"] += 1
+                for k in ("corridor", "rms", "time"):
+                    counts[k] += not any(x.startswith(k) for x in f)
+            counts["all"] += not f
+            if f:
+                missing.append((r, f))
+        lines.append(f"| {sc} | {c} | {len(sub)} | {counts['completed']} | {counts['corridor']} | "
+                     f"{counts['rms']} | {counts['time']} | {counts['all']} "
+                     f"({100.0 * counts['all'] / len(sub):.0f} %) |")
+    lines += ["", f"### Runs missing a criterion ({len(missing)})", ""]
+    if not missing:
+        lines.append("None.")
+    else:
+        lines += [f"| run | {INPUT_HEADER} | misses |", "| --- |" + " --- |" * 9 + " --- |"]
+        for r, f in missing:
+            lines.append(f"| {r['run_id']} | {_inputs(r)} | {', '.join(f)} |")
+    return lines + [""]
+
+
 def markdown(rows, figures, title, max_failures=200, worst=10):
     lines = [f"# Campaign report: {title}", ""]
     n, ok, inc, err, pct = _rate(rows)
@@ -271,7 +343,8 @@ def markdown(rows, figures, title, max_failures=200, worst=10):
         lines.append(f"| {s} | {c} | {n} | {pct:.1f} % | {_fmt(med(tt))} | {_fmt(med(xs))} | "
                      f"{_fmt(max(xs) if xs else None)} | {_fmt(med(mas), 3)} | "
                      f"{_fmt(max(heel) if heel else None)} |")
-    lines += ["", "## Figures", ""]
+    lines += [""] + envelope_section(rows)
+    lines += ["## Figures", ""]
     for f in figures:
         lines.append(f"![{os.path.basename(f)}]({f})")
     failed = [r for r in rows if r["status"] != "completed"]

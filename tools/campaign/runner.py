@@ -26,7 +26,8 @@ from tools.campaign.spec import build_scenario
 #: Per-leg figures copied from the summary's ``legs`` (row column ``leg<i>_<name>``).
 LEG_FIELDS = (("duration_s", "duration_s"), ("xte_rms_m", "xte_rms_m"),
               ("max_abs_xte_m", "xte_max_m"), ("max_abs_xte_whole_m", "xte_max_whole_leg_m"),
-              ("tacks", "tacks"), ("gybes", "gybes"))
+              ("tacks", "tacks"), ("gybes", "gybes"), ("polar_time_s", "polar_time_s"),
+              ("time_ratio", "time_ratio"))
 
 
 def default_workers():
@@ -60,6 +61,9 @@ def summary_row(summary, n_legs):
         "waypoints_reached": ",".join(str(i) for i in reached),
         "tacks": int(summary["tacks"]), "gybes": int(summary["gybes"]),
         "max_heel_deg": float(summary["max_heel_deg"]),
+        "max_mean_heel_deg": _f(summary.get("max_mean_heel_deg")),
+        "theta_norm_min": _f(summary.get("theta_norm_min")),
+        "theta_norm_max": _f(summary.get("theta_norm_max")),
         "max_abs_xte_m": max(xtes) if xtes else math.nan,
         "set_speed_mps": float(summary["set_speed_mps"]),
         "metrics_start_s": float(m["window_s"][0]),
@@ -72,7 +76,7 @@ def summary_row(summary, n_legs):
     for i in range(n_legs):
         leg = legs.get(i)
         for col, key in LEG_FIELDS:
-            v = None if leg is None else leg[key]
+            v = None if leg is None else leg.get(key)
             row[f"leg{i}_{col}"] = (None if v is None else
                                     (int(v) if key in ("tacks", "gybes") else float(v)))
         if leg is None:
@@ -208,10 +212,25 @@ def run_pool(tasks, workers, on_row, window=None):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+#: One BLAS/OpenMP thread per worker process: each run is a scalar loop with small numpy arrays
+#: (the wave components), and with one BLAS thread pool per worker the pools of two workers
+#: fought over two cores: the 48 runs of missions/campaigns/ci_envelope.yaml took 282 s of
+#: worker time with the default, 191 s with one thread each (same table).
+_SINGLE_THREAD_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def single_threaded_workers():
+    """Set the thread-count variables (unless the user set them) before workers start; they
+    inherit them (process pool, forkserver, Dask LocalCluster)."""
+    for name in _SINGLE_THREAD_ENV:
+        os.environ.setdefault(name, "1")
+
+
 def _mp_context():
     """forkserver where there is one (no fork of a process with threads), preloaded with this
     module so that each worker starts without importing the project again. A main program that
     is not a file (``python - < script``) cannot be re-imported by a fresh worker: fork then."""
+    single_threaded_workers()
     main_file = getattr(sys.modules.get("__main__"), "__file__", None)
     methods = multiprocessing.get_all_start_methods()
     if main_file is not None and not os.path.isfile(main_file) and "fork" in methods:
@@ -233,6 +252,7 @@ def run_dask(tasks, address, workers, on_row, window=None, info=None):
     import importlib.util
     import logging
 
+    single_threaded_workers()
     from distributed import Client, LocalCluster, as_completed
 
     info = info if info is not None else {}
