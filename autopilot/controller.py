@@ -78,6 +78,9 @@ from typing import Any, Mapping
 
 import yaml
 
+#: libyaml's parser where installed (same documents, a tenth of the time per run).
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 from autopilot.fuzzy import ENVELOPE_LOWER, ENVELOPE_UPPER, FuzzyBasis, FuzzyBasisParams
 # Eq. (31) as intended (note 4) and psi_rsat of Eq. (35), shared with the guidance.
 from autopilot.guidance import (GuidanceParams, saturate_apparent_wind_angle,
@@ -169,7 +172,7 @@ class LiftFit:
         if not file_path.exists():
             raise FileNotFoundError(f"{file_path} not found: run `python -m tools.fit_lift`")
         with open(file_path, encoding="utf-8") as handle:
-            document = yaml.safe_load(handle)
+            document = yaml.load(handle, Loader=_YAML_LOADER)
         sail, rudder, drive = document["sail"], document["rudder"], document["max_drive"]
         fit = cls(
             sail_breakpoints=tuple(math.radians(float(x)) for x in sail["breakpoints_deg"]),
@@ -262,7 +265,7 @@ class PaperControllerParams:
     #                                   apparent wind (31) and boat speed (False: the constants)
     gamma_u: float = 1.02             # -, [0, 100]; Gamma_gu, (52)
     gamma_r: float = 1.03             # -, [0, 100]; Gamma_gr, (52)
-    sigma_u: float = 0.05             # -, [0, 100]; sigma_u, (52)
+    sigma_u: float = 0.3              # -, [0, 100]; sigma_u. (52): 0.05, see gains.yaml
     sigma_r: float = 0.03             # -, [0, 100]; sigma_r, (52)
     lambda_min_ratio: float = 0.25    # -, [0.001, 1]; projection: lambda >= ratio * lambda(0)
     lambda_max_ratio: float = 4.0     # -, [1, 1000]; projection: lambda <= ratio * lambda(0)
@@ -418,7 +421,7 @@ def _load_section(path: str | Path | None, section: str) -> dict:
     plain value."""
     file_path = Path(path) if path is not None else DEFAULT_GAINS_FILE
     with open(file_path, encoding="utf-8") as handle:
-        document = yaml.safe_load(handle) or {}
+        document = yaml.load(handle, Loader=_YAML_LOADER) or {}
     if section not in document:
         raise ValueError(f"{file_path}: no '{section}' section")
     raw = document[section] or {}

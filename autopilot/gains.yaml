@@ -47,7 +47,7 @@ paper:
   rudder_gain_nominal: {value: 78670.8, unit: N m, reason: "g_r (30) at U_ar = 4 m/s; lambda_gr(0) = 1/g_r = 1.2711e-5 1/(N m)"}
   gamma_u: {value: 1.02, unit: "-", reason: "(52); adaptation gain of m_u lambda_gu against alpha_N/m_u"}
   gamma_r: {value: 1.03, unit: "-", reason: "(52); faster adaptation (5-30) sharpens the corners but inflates lambda_gr in waves and stalls more starts (docs/controller.md)"}
-  sigma_u: {value: 0.05, unit: "-", reason: "(52); leakage Gamma sigma = 0.051 1/s (20 s)"}
+  sigma_u: {value: 0.3, unit: "-", reason: "(52) prints 0.05. The forcing alpha_N u_e of (42) is never negative here (alpha_N carries k_2 u_e and the speed loop holds a steady u_e), so only sigma pulls the estimate back to the online 1/g_u of (30): at 0.05 lambda_gu settled 1.24, 1.51 and 1.80 times the plant's 1/g_u at 6, 10 and 14 m/s; at 0.3, 1.04, 1.14 and 1.26 (tests/test_controller.py); the nominal (30) itself is within 1 % of the plant's"}
   sigma_r: {value: 0.03, unit: "-", reason: "(52); leakage 0.031 1/s (32 s)"}
   lambda_min_ratio: {value: 0.25, unit: "-", reason: "projection: lambda >= lambda(0)/4 > 0 (the inverse gain never changes sign)"}
   lambda_max_ratio: {value: 4.0, unit: "-", reason: "projection: lambda <= 4 lambda(0) (g falls by 4 between 9 and 4.5 m/s of apparent wind)"}

@@ -18,6 +18,9 @@ from pathlib import Path
 
 import yaml
 
+#: libyaml's parser where installed (same documents, a tenth of the time per run).
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 DEFAULT_POLAR_FILE = Path(__file__).resolve().parent / "polar.yaml"
 
 
@@ -48,7 +51,7 @@ class SpeedPolar:
             raise FileNotFoundError(
                 f"{file_path} not found: run `python -m tools.polar --autopilot-table {file_path}`")
         with open(file_path, encoding="utf-8") as handle:
-            doc = yaml.safe_load(handle) or {}
+            doc = yaml.load(handle, Loader=_YAML_LOADER) or {}
         try:
             polar = cls(tuple(float(x) for x in doc["wind_speeds_mps"]),
                         tuple(math.radians(float(x)) for x in doc["angles_deg"]),

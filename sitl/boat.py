@@ -18,6 +18,9 @@ from typing import Any, Mapping
 
 import yaml
 
+#: libyaml's parser where installed (same documents, a tenth of the time per run).
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 DEFAULT_BOAT_FILE = Path(__file__).resolve().parent / "boats" / "xj12.yaml"
 """Path of the default boat file (Xiao & Jouffroy 12 m yacht)."""
 
@@ -288,7 +291,7 @@ def load_boat(path: str | Path | None = None,
     file_path = Path(path) if path is not None else DEFAULT_BOAT_FILE
     where = str(file_path)
     with open(file_path, encoding="utf-8") as handle:
-        document = yaml.safe_load(handle)
+        document = yaml.load(handle, Loader=_YAML_LOADER)
     if not isinstance(document, dict):
         raise BoatFileError(f"{where}: the boat file must be a mapping of parameter names")
     unknown = sorted(set(document) - set(_SCHEMA))

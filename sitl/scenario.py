@@ -14,6 +14,9 @@ from dataclasses import dataclass, field
 
 import yaml
 
+#: libyaml's parser where installed (same documents, a tenth of the time per run).
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 _TOP_KEYS = {"name", "description", "home", "waypoints", "set_speed_mps", "acceptance_radius_m",
              "initial_state", "environment", "sensors", "simulation", "metrics", "guidance",
              "gains", "controller"}
@@ -82,7 +85,7 @@ def load_scenario(path, overrides=None) -> Scenario:
         Top-level keys replacing those in the file (e.g. ``{"simulation": {...}}`` merged shallowly).
     """
     with open(path, encoding="utf-8") as fh:
-        raw = yaml.safe_load(fh) or {}
+        raw = yaml.load(fh, Loader=_YAML_LOADER) or {}
     if not isinstance(raw, dict):
         raise ScenarioError(f"{path}: top level must be a mapping")
     raw = copy.deepcopy(raw)

@@ -9,6 +9,7 @@ import copy
 import dataclasses
 import itertools
 import math
+import os
 import re
 
 import pytest
@@ -25,6 +26,7 @@ from sitl.plant import YachtPlant
 from sitl.types import EnvSample
 
 DEG = math.pi / 180.0
+MISSIONS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "missions")
 
 
 def make_nav(**changes) -> NavState:
@@ -488,3 +490,59 @@ def test_sail_is_at_maximum_drive_well_below_the_set_speed():
             assert out.signals["sail_attack"] == pytest.approx(
                 controller.max_drive_attack(abs(awa)))
     assert all(b >= a for a, b in zip(demands, demands[1:]))
+
+
+# ------------------------------------------------------------------ (30) online, (42) tracking
+def _crosswind_lambda_against_the_plant(wind_speed, seed=4, t_window=(100.0, 300.0)):
+    """Closed loop on a beam-reach leg: per control step, the controller's lambda_gu and the
+    plant's own 1/g_u of Eq. (30) at the TRUE apparent wind (the boat file's air density and sail
+    area, the simulator's apparent wind speed and angle at the sail)."""
+    from autopilot.core import AutopilotCore, CoreConfig
+    from sitl.simulation import Simulation
+    from tools.run import deliver, quantised_command
+    from tools.scenario import load_scenario
+
+    sc = load_scenario(os.path.join(MISSIONS, "paper_comparative_crosswind.yaml"), {
+        "environment": {"wind": {"speed_mps": wind_speed, "from_deg": 296.57, "gusts": True},
+                        "waves": {"enabled": True, "sea_state": 3}},
+        "simulation": {"max_time_s": t_window[1]}})
+    sim = Simulation(sc.initial_state, sc.home_lat_deg, sc.home_lon_deg, sc.environment,
+                     sc.sensors, sc.actuators, seed=seed, physics_dt=sc.physics_dt_s)
+    core = AutopilotCore(CoreConfig(sc.home_lat_deg, sc.home_lon_deg, controller="paper"))
+    core.set_mission([(n, e, sc.acceptance_radius_m) for n, e in sc.waypoints], sc.set_speed_mps)
+    half_rho_area = 0.5 * sim.params.air_density * sim.params.sail_area
+    ratios, estimates, truths = [], [], []
+    step = 0
+    while sim.time_s <= t_window[1]:
+        t = sim.time_s
+        for m in sim.sample():
+            deliver(core, m)
+        if step % 2 == 0:
+            out = core.step(t)
+            sim.command(*quantised_command(out, t))
+            if t >= t_window[0]:
+                o = sim.outputs
+                g_true = half_rho_area * o.apparent_wind_speed ** 2 * abs(
+                    math.sin(o.apparent_wind_angle))
+                lam = core.controller.lambda_gu
+                ratios.append(lam * g_true)
+                estimates.append(lam)
+                truths.append(1.0 / g_true)
+        sim.advance()
+        step += 1
+    med = lambda v: sorted(v)[len(v) // 2]      # noqa: E731
+    return med(ratios), med(estimates), med(truths)
+
+
+def test_adaptive_gain_tracks_the_plants_inverse_sail_gain_from_6_to_14_mps():
+    # lambda_gu estimates 1/g_u (42); anchored on (30) evaluated online it follows the plant's
+    # value as the wind changes (the first version adapted from a constant, and in 12 m/s the
+    # estimate rose to 1.0-1.7 of its start while the true 1/g_u fell to 0.55 of it).
+    results = {w: _crosswind_lambda_against_the_plant(w) for w in (6.0, 10.0, 14.0)}
+    for w, (ratio, _, _) in results.items():
+        assert 0.7 <= ratio <= 1.4, (w, ratio)
+    # The estimate falls with the wind as the truth does (loop gain held from 6 to 14 m/s).
+    est_6, est_14 = results[6.0][1], results[14.0][1]
+    true_6, true_14 = results[6.0][2], results[14.0][2]
+    assert est_14 < 0.6 * est_6
+    assert (est_14 / est_6) == pytest.approx(true_14 / true_6, rel=0.3)

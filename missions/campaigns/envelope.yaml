@@ -8,8 +8,8 @@
 name: envelope
 description: Both shipped scenarios, both controllers, 12 directions x 5 speeds x 2 sea states.
 scenarios:
-  - ../paper_rectangle.yaml
   - ../paper_comparative_crosswind.yaml
+  - ../paper_rectangle.yaml
 controllers: [paper, baseline]
 wind:
   speeds_mps: [4, 6.5, 9, 11.5, 14]

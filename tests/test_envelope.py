@@ -1,0 +1,70 @@
+"""The reduced wind envelope in the test suite: a 500 m leg through 8 wind directions x 3 wind
+speeds in the roughest sea specified for each (missions/campaigns/ci_envelope.yaml), both
+controllers, run by the campaign tool on the local process pool (both cores).
+
+Every run must complete its mission. The envelope criteria of docs/seamanship.md (corridor,
+crosswind RMS, time against the polar) must hold for every run except the ones listed in
+KNOWN_MISSES, each with the criterion it misses and why: a change that breaks a wind that passes
+today fails this test, and one that mends a known miss is reported so the list can shrink.
+"""
+import os
+
+import pytest
+
+from tools.campaign import load_spec, read_table, run_campaign
+from tools.campaign.report import envelope_faults
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SPEC = os.path.join(ROOT, "missions", "campaigns", "ci_envelope.yaml")
+
+#: (controller, wind speed m/s, wind FROM deg) -> the envelope criteria the run misses today.
+KNOWN_MISSES = {
+    # Head to wind at 1 m/s in 4.5 m/s of wind and a sea state 3: the yacht needs about 100 s to
+    # fall off and build the way a tack needs (docs/seamanship.md), 85 m off the line meanwhile.
+    ("paper", 4.5, 0.0): {"corridor leg0"},
+    # A leg 45 deg off the wind in light air: zigzagged on the 53 deg boards; the first board
+    # overshoots d_c1 + 15 m by about 1 m before its first tack has the speed.
+    ("paper", 4.5, 45.0): {"corridor leg0"},
+    # The baseline sails ArduPilot's fixed 45 deg no-go boards; upwind in light air (and with
+    # its 10 m tack corridor) it needs 2.0-2.1 times the polar's time on the best boards.
+    ("baseline", 4.5, 0.0): {"time leg0"},
+    ("baseline", 9.0, 0.0): {"time leg0"},
+}
+
+
+@pytest.fixture(scope="module")
+def envelope(tmp_path_factory):
+    out = str(tmp_path_factory.mktemp("ci_envelope"))
+    stats = run_campaign(load_spec(SPEC), out, workers=2)
+    return stats, read_table(out).to_pylist()
+
+
+def test_every_run_of_the_reduced_envelope_completes(envelope):
+    stats, rows = envelope
+    assert stats["ran"] == len(rows) == 48 and stats["errors"] == 0
+    incomplete = [(r["controller"], r["wind_speed_mps"], r["wind_from_deg"]) for r in rows
+                  if r["status"] != "completed"]
+    assert incomplete == []
+
+
+def test_envelope_criteria_hold_except_the_known_misses(envelope):
+    _, rows = envelope
+    found = {}
+    for r in rows:
+        faults = set(envelope_faults(r))
+        if faults:
+            found[(r["controller"], r["wind_speed_mps"], r["wind_from_deg"])] = faults
+    new = {k: v - KNOWN_MISSES.get(k, set()) for k, v in found.items()}
+    new = {k: v for k, v in new.items() if v}
+    assert new == {}, f"runs that miss an envelope criterion they met before: {new}"
+    mended = sorted(set(KNOWN_MISSES) - set(found))
+    if mended:
+        pytest.fail(f"known misses now pass, take them off KNOWN_MISSES: {mended}")
+
+
+def test_both_controllers_tack_upwind_and_the_paper_gybes_downwind(envelope):
+    _, rows = envelope
+    for r in rows:
+        if r["leg0_zone"] == "upwind" and r["wind_from_deg"] == 0.0:
+            assert r["tacks"] >= 1, (r["controller"], r["wind_speed_mps"])
+    assert any(r["leg0_zone"] == "downwind" for r in rows if r["controller"] == "paper")
