@@ -315,6 +315,38 @@ def envelope_section(rows):
     return lines + [""]
 
 
+METRIC_COLUMNS = ("MAS", "MAR", "MAI_rudder", "MAI_sail", "MTV_rudder", "MTV_sail",
+                  "travel_time_s")
+
+
+def parameter_set_section(rows):
+    """Markdown lines: for each scenario, controller and parameter set, the Eq. (53) metrics and
+    the travel time over the seeds (and winds) of the campaign, mean +- standard deviation (an
+    ablation table when the spec lists variants). Empty when every group has a single run."""
+    groups = {}
+    for r in rows:
+        if r["status"] == "error":
+            continue
+        groups.setdefault((r["scenario"], r["controller"], r.get("overrides") or "{}"),
+                          []).append(r)
+    if all(len(g) < 2 for g in groups.values()):
+        return []
+    head = " | ".join(METRIC_COLUMNS)
+    lines = ["## Per parameter set (mean +- sd over the runs)", "",
+             f"| scenario | controller | overrides | runs | completed | {head} |",
+             "| --- | --- | --- | ---: | ---: |" + " ---: |" * len(METRIC_COLUMNS)]
+    for (sc, c, over), sub in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1],
+                                                                      kv[1][0]["index"])):
+        cells = []
+        for k in METRIC_COLUMNS:
+            v = [r[k] for r in sub if r.get(k) is not None and not math.isnan(r[k])]
+            nd = 1 if k == "travel_time_s" else 3
+            cells.append(f"{np.mean(v):.{nd}f} +- {np.std(v):.{nd}f}" if v else "-")
+        done = sum(1 for r in sub if r["status"] == "completed")
+        lines.append(f"| {sc} | {c} | `{over}` | {len(sub)} | {done} | " + " | ".join(cells) + " |")
+    return lines + [""]
+
+
 def markdown(rows, figures, title, max_failures=200, worst=10):
     lines = [f"# Campaign report: {title}", ""]
     n, ok, inc, err, pct = _rate(rows)
@@ -343,7 +375,7 @@ def markdown(rows, figures, title, max_failures=200, worst=10):
         lines.append(f"| {s} | {c} | {n} | {pct:.1f} % | {_fmt(med(tt))} | {_fmt(med(xs))} | "
                      f"{_fmt(max(xs) if xs else None)} | {_fmt(med(mas), 3)} | "
                      f"{_fmt(max(heel) if heel else None)} |")
-    lines += [""] + envelope_section(rows)
+    lines += [""] + envelope_section(rows) + parameter_set_section(rows)
     lines += ["## Figures", ""]
     for f in figures:
         lines.append(f"![{os.path.basename(f)}]({f})")
