@@ -125,6 +125,11 @@ def _xte(r):
     return r.get("max_abs_xte_m") if r["status"] != "error" else None
 
 
+def _criteria(r):
+    """1 when the run meets every envelope criterion (``envelope_faults``), else 0."""
+    return 0.0 if envelope_faults(r) else 1.0
+
+
 def success_figure(rows, path, title):
     """Polar success / travel-time / cross-track maps of one scenario and controller."""
     import matplotlib.pyplot as plt
@@ -133,10 +138,11 @@ def success_figure(rows, path, title):
     dirs = sorted({r["wind_dir_deg"] for r in rows})
     speeds = sorted({r["wind_speed_mps"] for r in rows})
     maps = (("completed share", _success, "RdYlGn", (0.0, 1.0)),
+            ("envelope criteria met", _criteria, "RdYlGn", (0.0, 1.0)),
             ("mean travel time, s (completed)", _travel, "viridis", None),
             ("mean max |xte|, m", _xte, "magma_r", None))
     fig, axes = plt.subplots(len(maps), len(seas), subplot_kw={"projection": "polar"},
-                             figsize=(4.2 * len(seas) + 0.8, 11.5), squeeze=False)
+                             figsize=(4.2 * len(seas) + 0.8, 15.0), squeeze=False)
     for j, sea in enumerate(seas):
         sub = [r for r in rows if r["sea_state_spec"] == sea]
         for i, (name, fn, cmap, rng) in enumerate(maps):
@@ -196,9 +202,10 @@ def compare_figure(rows, controllers, path, title):
     dirs = sorted({r["wind_dir_deg"] for r in rows})
     speeds = sorted({r["wind_speed_mps"] for r in rows})
     maps = (("completed share", _success, "RdYlGn", (0.0, 1.0)),
+            ("envelope criteria met", _criteria, "RdYlGn", (0.0, 1.0)),
             ("mean max |xte|, m", _xte, "magma_r", None))
     fig, axes = plt.subplots(len(maps), len(controllers), subplot_kw={"projection": "polar"},
-                             figsize=(4.2 * len(controllers) + 0.8, 8.0), squeeze=False)
+                             figsize=(4.2 * len(controllers) + 0.8, 11.5), squeeze=False)
     for i, (name, fn, cmap, rng) in enumerate(maps):
         lo, hi = rng or _range(_cells(rows, fn).values())
         for j, c in enumerate(controllers):
