@@ -120,11 +120,12 @@ class GuidanceParams:
             "is outside its cone by more than this, and entered mid-leg only when inside by more "
             "than this; a few degrees above the wobble of the filtered true-wind direction")
     zone_leeway: float = _param(
-        math.radians(5.0), "rad", 0.0, math.radians(20.0), "ZONE_LEEWAY_DEG", scale=_DEG,
+        math.radians(12.0), "rad", 0.0, math.radians(20.0), "ZONE_LEEWAY_DEG", scale=_DEG,
         doc="a leg is upwind (zigzagged) when it lies within the upwind board angle plus this of "
             "the wind: with the heading held at the board angle (SAIL_CONE_HDG) the course lies "
-            "the leeway further off, so a leg exactly on the cone cannot be held by ILOS (its "
-            "cross-track error grew to leeward, RMS 5-20 m, on legs 45 deg off the wind)")
+            "the leeway (and the sag of a seaway) further off, so a leg near the cone cannot be "
+            "held by ILOS: at 5 deg, legs 45 deg off the wind had cross-track RMS 5-20 m and a "
+            "leg 56.6 deg off in 9-14 m/s and sea state 5-6 RMS 18-23 m (envelope campaign)")
     zigzag_min_crossing: float = _param(
         math.radians(5.0), "rad", 0.0, math.radians(15.0), "ZZ_CROSS_DEG", scale=_DEG,
         doc="least angle at which the zigzag board on the leg's side of the wind crosses the "

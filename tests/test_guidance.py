@@ -163,7 +163,7 @@ def test_zone_at_cone_boundaries_both_tacks(leg_deg, side, paper_cones):
     if paper_cones:
         assert (theta, vartheta) == (p.no_go_angle, p.dead_run_angle)
     else:
-        assert theta == pytest.approx(p.no_go_angle + 5 * DEG)       # 45 deg boards at 8.5 m/s
+        assert theta == pytest.approx(p.no_go_angle + 12 * DEG)      # 45 deg boards at 8.5 m/s
     cases = [
         (psi_r, "upwind"),                                   # dead upwind
         (psi_r + side * (theta - eps), "upwind"),            # just inside the no-go cone
