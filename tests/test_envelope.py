@@ -14,6 +14,9 @@ import pytest
 from tools.campaign import load_spec, read_table, run_campaign
 from tools.campaign.report import envelope_faults
 
+# The 48 runs take 1.5-2 minutes of both cores; beside another test worker, longer.
+pytestmark = pytest.mark.timeout(900)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SPEC = os.path.join(ROOT, "missions", "campaigns", "ci_envelope.yaml")
 
