@@ -11,6 +11,7 @@ how many runs it gives.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 USAGE = """\
@@ -92,7 +93,14 @@ def main(argv=None):
         return cmd_check(check_parser().parse_args(argv[1:]))
     if cmd == "run":
         argv = argv[1:]
+    # SIGTERM (a job scheduler, `kill`) unwinds like Ctrl-C, so the pool is shut down and its
+    # worker processes end with the campaign (they were left running behind a killed one).
+    signal.signal(signal.SIGTERM, _terminate)
     return cmd_run(run_parser(), run_parser().parse_args(argv))
+
+
+def _terminate(signum, frame):
+    raise SystemExit(128 + signum)
 
 
 def cmd_check(args):
