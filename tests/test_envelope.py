@@ -1,6 +1,7 @@
 """The reduced wind envelope in the test suite: a 500 m leg through 8 wind directions x 3 wind
 speeds in the roughest sea specified for each (missions/campaigns/ci_envelope.yaml), both
-controllers, run by the campaign tool on the local process pool (both cores).
+controllers, run by the campaign tool in a worker process beside the rest of the suite (which
+takes the other core).
 
 Every run must complete its mission. The envelope criteria of docs/seamanship.md (corridor,
 crosswind RMS, time against the polar) must hold for every run except the ones listed in
@@ -14,7 +15,7 @@ import pytest
 from tools.campaign import load_spec, read_table, run_campaign
 from tools.campaign.report import envelope_faults
 
-# The 48 runs take 1.5-2 minutes of both cores; beside another test worker, longer.
+# The 48 runs take about 3 minutes of one core.
 pytestmark = pytest.mark.timeout(900)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -38,7 +39,9 @@ KNOWN_MISSES = {
 @pytest.fixture(scope="module")
 def envelope(tmp_path_factory):
     out = str(tmp_path_factory.mktemp("ci_envelope"))
-    stats = run_campaign(load_spec(SPEC), out, workers=2)
+    # One campaign worker: the suite runs on two xdist workers, and the other one carries the
+    # real-time tests (GCS loss, sensor outages), whose timing windows a third busy process broke.
+    stats = run_campaign(load_spec(SPEC), out, workers=1)
     return stats, read_table(out).to_pylist()
 
 
