@@ -23,9 +23,10 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(PY) -m tools.demo
 
-# Both cores: pytest-xdist, two workers (every test picks its own ports).
+# Both cores: pytest-xdist, two workers (every test picks its own ports); the long and the
+# real-time test modules share one worker (tests/conftest.py).
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2
+	$(PY) -m pytest -q -n 2 --dist loadgroup
 
 bench: $(STAMP)
 	$(PY) -m tools.bench all --json bench.json

@@ -2,7 +2,7 @@
 
 Zhang, Li, Liu, Zhang, "A robust fuzzy speed regulator for unmanned sailboat robot via the
 composite ILOS guidance", Nonlinear Dynamics. Equation numbers "(n)" are the paper's; "note n" is
-``PAPER_NOTES.md``. The control law, per step (``PaperController.step``):
+``docs/paper-notes.md``. The control law, per step (``PaperController.step``):
 
 0. measurement conditioning: low-pass filters on the apparent wind angle and the surge speed
    (not in the paper; a seaway moves the masthead vane by several degrees at the wave period);

@@ -7,7 +7,7 @@ outputs, product inference and centre-average defuzzification (Eq. 8), Gaussian 
 never learns the weights omega*: the control law uses only the 2-norm ||theta(v)||_2 of the basis
 inside the damping function phi_i = 1 + ||xi_i(v)||_2 + ||theta_i(v)||_2 (Eq. 39).
 
-Rule layout (PAPER_NOTES note 14)
+Rule layout (paper-notes note 14)
 ---------------------------------
 The paper gives N = 21 rules and says the centres are "spaced" over
 u in [-5, 15] m/s, v in [-2.5, 2.5] m/s, p in [-1.5, 1.5] rad/s, r in [-0.8, 0.8] rad/s.
@@ -75,7 +75,7 @@ def envelope_centres(n_rules: int, lower, upper) -> tuple:
 
 @dataclass(frozen=True)
 class FuzzyBasisParams:
-    """Layout of the fuzzy rule base (PAPER_NOTES note 14).
+    """Layout of the fuzzy rule base (paper-notes note 14).
 
     Attributes
     ----------

@@ -5,7 +5,7 @@
 # Each entry is {value, unit, reason}; keys ending `_deg` are in degrees (deg/s for rates) and are
 # converted to rad by `from_dict`. These values are the dataclasses' defaults
 # (tests/test_controller.py checks that they agree); scenario files override them under `gains:`.
-# "(52)" = the paper's Eq. (52); "note n" = /work/shared/PAPER_NOTES.md. Tuning runs and their
+# "(52)" = the paper's Eq. (52); "note n" = docs/paper-notes.md. Tuning runs and their
 # numbers: docs/controller.md.
 #
 # Model numbers used below (Xiao & Jouffroy yacht, sitl/boats/xj12.yaml):

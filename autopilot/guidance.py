@@ -19,7 +19,7 @@ heading becomes sailable on the other tack; no special downwind handling (Rover 
 dead downwind).
 
 Places where the printed paper cannot be taken literally are numbered in
-``/work/shared/PAPER_NOTES.md``; each decision is written beside the code that makes it ("note N")
+``docs/paper-notes.md``; each decision is written beside the code that makes it ("note N")
 and collected in ``docs/guidance.md``.
 
 Parameter protocol names (ArduPilot style, at most 16 characters) are declared beside each field of
@@ -430,7 +430,7 @@ def parameter_table() -> list[dict]:
 def true_wind_toward(true_wind_from: float) -> float:
     """The paper's psi_tw, the direction the true wind blows TOWARD, from the FROM direction.
 
-    PAPER_NOTES note 1: the zone tests and Eqs. (25), (27) only make sense with psi_tw the "blows
+    paper-notes note 1: the zone tests and Eqs. (25), (27) only make sense with psi_tw the "blows
     toward" angle, while every interface of this project (``NavState.true_wind_from``, config,
     MAVLink ``WIND``) carries the meteorological FROM direction. This is the one place in the
     autopilot where the two are converted.
@@ -458,7 +458,7 @@ def upwind_heading(psi_tw: float) -> float:
 
 
 def saturate_apparent_wind_angle(beta_ws: float, theta_max: float, vartheta_max: float) -> float:
-    """Eq. (31) as intended (PAPER_NOTES note 4): keep |beta_ws| in [theta_max, pi - vartheta_max].
+    """Eq. (31) as intended (paper-notes note 4): keep |beta_ws| in [theta_max, pi - vartheta_max].
 
     The printed third line, "pi - vartheta_max < beta_ws <= vartheta_max", is an empty interval;
     the intent, read with the fourth line, is pi - vartheta_max < beta_ws <= pi. So: the magnitude
@@ -501,7 +501,7 @@ def saturated_heading_error(psi: float, psi_r: float, ell: float) -> float:
     unchanged on the whole open interval (-pi/2, pi/2), so in the thin bands of width ell just
     inside +-pi/2 it returns values whose cosine tends to 0, the singularity it is meant to remove;
     the continuous clamp used here agrees with (35) everywhere else and guarantees
-    cos(psi_rsat) >= sin(ell). PAPER_NOTES note 10: even so 1/cos grows like 1/sin(ell) after every
+    cos(psi_rsat) >= sin(ell). paper-notes note 10: even so 1/cos grows like 1/sin(ell) after every
     90 deg corner, so the controller must bound alpha_u itself.
 
     Parameters
@@ -531,7 +531,7 @@ def classify_leg_zone(path_angle: float, psi_tw: float, theta_max: float, varthe
                       margin: float = 0.0, previous: str | None = None) -> str:
     """Zone of a leg from its path angle against the true wind, with hysteresis (note 9).
 
-    PAPER_NOTES note 9: the printed tests on psi_ILOS hold only while |y_e + sigma y_int| <
+    paper-notes note 9: the printed tests on psi_ILOS hold only while |y_e + sigma y_int| <
     Delta tan(theta_max), so the zigzag would hand back to ILOS at ~15 m, long before d_c1 = 40 m,
     and chatter. The zone is therefore a property of the LEG (its path angle psi_r), not of the
     instantaneous heading, and is kept with hysteresis.

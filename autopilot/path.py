@@ -1,6 +1,6 @@
 """Waypoint path for the guidance laws: straight legs, the path variable and waypoint switching.
 
-Zhang et al. (the controller paper, ``/work/shared/reference``) parameterise the reference path by a
+Zhang et al. (the controller paper, ``docs/paper-notes.md``) parameterise the reference path by a
 path variable eta: the virtual reference point is (x_r(eta), y_r(eta)), the path angle is
 psi_r = atan2(y_r', x_r') (primes: d/d eta), and the boat's along-track and cross-track errors are
 the reference point's offset rotated into the path frame, Eq. (14). The reference point moves with
@@ -10,7 +10,7 @@ dx_e/dt = -k_x x_e, Eq. (23), until u_d saturates at the set speed u_d*.
 Here the path is a polyline: leg ``i`` runs from waypoint ``i`` to waypoint ``i + 1``, and on each
 leg eta is the leg-local parameter with x_r(eta) = A + eta (B - A): eta = 0 at the leg start A and
 eta = 1 at the leg end B, so sqrt(x_r'^2 + y_r'^2) = |B - A| = the leg length (Eq. 22 with the
-primes restored, PAPER_NOTES note 3).
+primes restored, paper-notes note 3).
 
 Everything here is pure scalar ``math``: no numpy, no clocks, deterministic.
 """

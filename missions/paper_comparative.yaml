@@ -1,7 +1,7 @@
 # The paper's Section 5.1 comparative scenario, as printed: W1(0,0) -> W2(1800,900) m with the wind
 # toward 0 deg (FROM 180 deg). The leg's course (26.6 deg) lies inside the dead-run cone
 # (vartheta_max = 30 deg) of a wind blowing toward 0 deg, so the composite guidance sails it as a
-# downwind zigzag (PAPER_NOTES note 2), not as the straight run the paper shows.
+# downwind zigzag (paper-notes note 2), not as the straight run the paper shows.
 name: paper_comparative
 description: >-
   Zhang et al. Sec. 5.1 as printed; initial state x=-100 m, y=50 m, psi=0, u=1 m/s. Set speed

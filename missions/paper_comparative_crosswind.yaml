@@ -1,4 +1,4 @@
-# Documented variant of the comparative scenario (PAPER_NOTES note 2): the same leg W1(0,0) ->
+# Documented variant of the comparative scenario (paper-notes note 2): the same leg W1(0,0) ->
 # W2(1800,900) m, but with the mean wind abeam of it, FROM 296.57 deg (the leg's course 26.57 deg
 # minus 90 deg: wind on the port beam), so the whole leg is a crosswind leg on which the speed
 # regulator can act, which is what the paper's Table 2 measures.

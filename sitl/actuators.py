@@ -1,7 +1,7 @@
 """Rudder and sail actuators: first-order servo lag with rate and range limits.
 
 The paper (Zhang et al., Sect. 5.2) shows the commanded inputs delta_r, delta_s next to the actual
-ones delta_ra, delta_sa after "the servo system", without giving the servo model; PAPER_NOTES note
+ones delta_ra, delta_sa after "the servo system", without giving the servo model; paper-notes note
 14 lists the servo time constants and rates among the values we must choose. This module models
 each actuator as
 

@@ -5,7 +5,7 @@ The configuration is the ``environment`` section of a scenario YAML; every key, 
 default is documented in docs/environment.md and on the dataclasses in ``sitl.wind`` and
 ``sitl.waves``. Unknown keys are rejected, so a typo cannot silently fall back to a default.
 
-Direction conventions (DESIGN.md, PAPER_NOTES note 1):
+Direction conventions (docs/architecture.md, paper-notes note 1):
 
 - wind and waves are configured by the direction they come FROM (meteorological), in degrees;
   ``from_to_toward`` is the one function that turns such a direction into the "blows/travels
@@ -36,7 +36,7 @@ STREAMS = ("gusts", "mean_speed", "direction", "waves", "field")
 def from_to_toward(from_rad: float) -> float:
     """Direction a wind (or wave) blows TOWARD from the direction it comes FROM, rad in (-pi, pi].
 
-    The only place where the user-facing "from" direction is converted (DESIGN.md conventions):
+    The only place where the user-facing "from" direction is converted (docs/architecture.md conventions):
     ``toward = wrap(from + pi)``. Wind from the north (0) blows toward pi.
     """
     return wrap_angle(from_rad + math.pi)

@@ -3,7 +3,7 @@
 State ``[x, y, phi, psi, u, v, p, r]``: north (m), east (m), heel (rad, + = to starboard), heading
 (rad, clockwise from north), surge and sway (m/s, body frame, THROUGH THE WATER, see below), roll
 and yaw rates (rad/s, body frame). Equation numbers "(n)" are those of Xiao & Jouffroy ("X&J"), as
-listed in ``/work/shared/reference/yacht_model.md`` section 3. The model is
+listed in Xiao & Jouffroy (2014), the paper's ref. [11]; values in ``sitl/boats/xj12.yaml``. The model is
 
     eta_dot = J(eta) nu_r + [current_north, current_east, 0, 0]      (7)-(10), plus current
     M nu_r_dot + C(nu_r) nu_r + D(nu_r, eta) + g(eta) = tau            (6), (12)

@@ -8,7 +8,7 @@ Models (derivation, numbers and limits in docs/environment.md):
 - Sea state -> significant height: Douglas / WMO sea-state code 3700, the middle of each band
   (``SEA_STATE_SIGNIFICANT_HEIGHT_M``).
 - Peak period, when not given: ``Tp = sqrt(Hs) (5.75 - ln gamma) / 1.15``, the Tp/sqrt(Hs) for which
-  DNV-RP-C205's gamma rule (reference/yacht_model.md sec. 7.2) returns the configured gamma
+  DNV-RP-C205's gamma rule (Fossen's Handbook / DNV-RP-C205, JONSWAP) returns the configured gamma
   (3.96 sqrt(Hs) for gamma = 3.3).
 - Elevation spectrum, JONSWAP in DNV-RP-C205 form (sec. 7.2), rad/s:
   ``S(w) = (1 - 0.287 ln gamma) (5/16) Hs^2 wp^4 w^-5 exp(-1.25 (wp/w)^4)
@@ -48,7 +48,7 @@ SEA_STATE_BANDS_M = {
 SEA_STATE_SIGNIFICANT_HEIGHT_M = {code: 0.5 * (low + high)
                                   for code, (low, high) in SEA_STATE_BANDS_M.items()}
 
-# JONSWAP (DNV-RP-C205 form, reference/yacht_model.md sec. 7.2)
+# JONSWAP (DNV-RP-C205 form, Fossen's Handbook / DNV-RP-C205, JONSWAP)
 JONSWAP_SIGMA_BELOW_PEAK = 0.07   # -, spectral width parameter for w <= wp
 JONSWAP_SIGMA_ABOVE_PEAK = 0.09   # -, for w > wp
 JONSWAP_NORMALISATION = 0.287     # -, A_gamma = 1 - 0.287 ln(gamma)
@@ -84,7 +84,7 @@ def default_peak_period(significant_height_m: float, gamma: float) -> float:
 
 def jonswap_spectrum(omega, significant_height_m: float, peak_period_s: float,
                      gamma: float = 3.3):
-    """JONSWAP elevation spectrum, DNV-RP-C205 form (reference/yacht_model.md sec. 7.2; W6).
+    """JONSWAP elevation spectrum, DNV-RP-C205 form (Fossen's Handbook / DNV-RP-C205, JONSWAP; W6).
 
     ``S(w) = (1 - 0.287 ln gamma) (5/16) Hs^2 wp^4 w^-5 exp(-1.25 (wp/w)^4) gamma^r``,
     ``r = exp(-(w - wp)^2 / (2 sigma^2 wp^2))``, ``wp = 2 pi / Tp``.
@@ -136,7 +136,7 @@ def _spherical_j1(x):
 class VesselConfig:
     """The ``vessel`` section: hull data used by the wave loads (and the sail height for the wind).
 
-    Defaults: Xiao & Jouffroy's 12 m yacht (reference/yacht_model.md sec. 2).
+    Defaults: Xiao & Jouffroy's 12 m yacht (Xiao & Jouffroy 2014; sitl/boats/xj12.yaml).
     """
 
     length_m: float = 12.0              # m, > 0: box-hull length L (waterline)

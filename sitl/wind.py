@@ -8,7 +8,7 @@ direction of the configuration (``WindConfig.from_deg``) is never read here:
 
 Models (see docs/environment.md for the full derivation and the numbers):
 
-- Mean profile, NORSOK N-003 (reference/yacht_model.md sec. 7.3):
+- Mean profile, NORSOK N-003 (NORSOK N-003):
   ``U(z) = U0 [1 + C ln(z / 10 m)]``, ``C = 5.73e-2 sqrt(1 + 0.148 U0)``, U0 = 1-hour mean at 10 m.
 - Gusts, NORSOK N-003 spectrum (sec. 7.3), one-sided, m^2/s^2 per Hz:
   ``S(f) = 320 (U0/10)^2 (z/10)^0.45 / (1 + f~^n)^(5/(3n))``,
@@ -28,7 +28,7 @@ from dataclasses import field as dataclass_field
 
 import numpy as np
 
-# NORSOK N-003 constants (reference/yacht_model.md sec. 7.3).
+# NORSOK N-003 constants (NORSOK N-003).
 NORSOK_REFERENCE_HEIGHT_M = 10.0      # m, height of the 1-hour mean U0
 NORSOK_PROFILE_C0 = 5.73e-2           # -, C = C0 sqrt(1 + C1 U0)
 NORSOK_PROFILE_C1 = 0.148             # s/m
@@ -198,7 +198,7 @@ class WindConfig:
     # and the speed is exactly 0. Default 8.5 m/s (controller paper Sec. 5).
     speed_mps: float = 8.5
     # Direction the wind comes FROM, deg clockwise from north (meteorological). Default 180 deg:
-    # the paper's psi_tw = 0 is the direction it blows toward (PAPER_NOTES note 1). Converted to
+    # the paper's psi_tw = 0 is the direction it blows toward (paper-notes note 1). Converted to
     # the toward angle by sitl.environment.from_to_toward only; this module never reads it.
     from_deg: float = 180.0
     # Height of speed_mps above the sea, m, in [1, 200]; default = sail CoE height 11.58 m
@@ -247,7 +247,7 @@ class GaussMarkovProcess:
     """First-order Gauss-Markov process on a fixed time grid, exact discretisation, clipped (W4).
 
     ``dx/dt = -x / T + w`` with white noise w scaled to a stationary standard deviation sigma
-    (reference/yacht_model.md sec. 7.3). Exactly discretised on the grid ``t_j = j h``
+    (NORSOK N-003). Exactly discretised on the grid ``t_j = j h``
     (deviation from Fossen's Euler form, which depends on the step):
     ``x_{j+1} = e^{-h/T} x_j + sigma sqrt(1 - e^{-2h/T}) n_j``, ``n_j ~ N(0, 1)``, then clipped
     to [lower, upper]. Between grid points the value is interpolated linearly, so ``value(t)``

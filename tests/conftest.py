@@ -32,3 +32,17 @@ def processes(tmp_path):
 @pytest.fixture
 def udp_port():
     return free_udp_port
+
+
+#: Test modules that keep a core busy for minutes (campaigns, multi-seed closed loops) or that
+#: time real-time processes (fault, HIL and real-client tests). With `-n 2` they share one xdist
+#: worker (``--dist loadgroup`` in the Makefile), so a real-time test never runs beside a
+#: campaign: beside one, GPS-outage and GCS-loss tests missed their timing windows.
+_ONE_WORKER_MODULES = ("test_envelope", "test_claims", "test_campaign", "test_faults", "test_hil",
+                       "test_real_clients")
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.module.__name__.rsplit(".", 1)[-1] in _ONE_WORKER_MODULES:
+            item.add_marker(pytest.mark.xdist_group("one_worker"))

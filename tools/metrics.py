@@ -1,6 +1,6 @@
 """Run metrics: the paper's Eq. (53) and per-leg path-following figures.
 
-Eq. (53) as PAPER_NOTES note 12 reads it, over the window t in [t_start, t_end]:
+Eq. (53) as paper-notes note 12 reads it, over the window t in [t_start, t_end]:
 
 - MAS = mean |u(t) - u_m|, m/s. u_m is the set speed for a controller that regulates speed (the
   paper's controller) and the window's mean speed for one that does not (the baseline).

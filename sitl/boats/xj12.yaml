@@ -1,6 +1,6 @@
 # Xiao & Jouffroy 12 m class sailing yacht (IEEE J. Oceanic Eng. 39(2), 2014).
 #
-# Sources (see /work/shared/reference/yacht_model.md):
+# Sources (see Xiao & Jouffroy 2014, docs/paper-notes.md):
 #   "X&J Table II"  = the paper's parameter table (taken from Davies, "A real-time yacht simulator",
 #                     MS thesis, Univ. Auckland, 1990);
 #   "X&J code"      = the authors' public MATLAB/Simulink release of the model (parameter block, f.m);
