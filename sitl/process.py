@@ -75,6 +75,28 @@ def measurement_to_record(m):
     raise TypeError(f"not a measurement: {m!r}")
 
 
+def open_truth_log(path):
+    """``(file, csv writer)`` of a new truth CSV with its header row; ``(None, None)`` for no
+    path."""
+    if not path:
+        return None, None
+    os.makedirs(os.path.dirname(os.path.abspath(path)) or ".", exist_ok=True)
+    fh = open(path, "w", newline="", encoding="utf-8")
+    writer = csv.writer(fh)
+    writer.writerow(TRUTH_COLUMNS)
+    return fh, writer
+
+
+def truth_row(sim: Simulation, frame: int) -> list:
+    """One row of the truth CSV (``TRUTH_COLUMNS``) at the simulation's current time (also
+    written by the ArduPilot JSON backend, ``sitl/ardupilot_json.py``)."""
+    s = sim.state
+    return [f"{v:.9g}" for v in (
+        sim.time_s, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], sim.rudder.angle,
+        sim.sail.angle, sim.outputs.sail_angle, sim.rudder.command, sim.sail.command,
+        sim.env.wind_speed, toward_to_from(sim.env.wind_toward))] + [frame]
+
+
 def feedback_record(sim: Simulation) -> vl.ActuatorFeedbackRecord:
     """Actual servo angles after the lag, and the boom angle, at the simulation's current time."""
     return vl.ActuatorFeedbackRecord(sim.time_s, sim.rudder.angle, sim.sail.angle,
@@ -286,12 +308,7 @@ class SitlProcess:
                                                 MAV_AUTOPILOT_INVALID,
                                                 system_status=MAV_STATE_ACTIVE)
         self.sim.command(SAFE_RUDDER_RAD, SAFE_SHEET_RAD)
-        self._truth_fh = None
-        if truth_path:
-            os.makedirs(os.path.dirname(os.path.abspath(truth_path)) or ".", exist_ok=True)
-            self._truth_fh = open(truth_path, "w", newline="", encoding="utf-8")
-            self._truth = csv.writer(self._truth_fh)
-            self._truth.writerow(TRUTH_COLUMNS)
+        self._truth_fh, self._truth = open_truth_log(truth_path)
 
     # --- helpers ------------------------------------------------------------------------------
     def say(self, text):
@@ -343,11 +360,7 @@ class SitlProcess:
     def _write_truth(self):
         if self._truth_fh is None:
             return
-        s, sim = self.sim.state, self.sim
-        self._truth.writerow([f"{v:.9g}" for v in (
-            sim.time_s, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], sim.rudder.angle,
-            sim.sail.angle, sim.outputs.sail_angle, sim.rudder.command, sim.sail.command,
-            sim.env.wind_speed, toward_to_from(sim.env.wind_toward))] + [self.frame])
+        self._truth.writerow(truth_row(self.sim, self.frame))
 
     def _frame_boundary(self):
         """At t = k T: sample, send the measurements and the feedback, and (lockstep and
@@ -562,6 +575,18 @@ def build_parser():
     ap.add_argument("--outage", action="append", default=[], metavar="SENSOR:START_S:DURATION_S",
                     help="fault injection: silence SENSOR (gps, ahrs, anemometer) from simulation "
                          "time START_S for DURATION_S seconds (repeatable)")
+    j = ap.add_argument_group("ArduPilot JSON physics backend (docs/ardupilot.md)")
+    j.add_argument("--ardupilot-json", action="store_true",
+                   help="serve ArduPilot's JSON SITL protocol instead of the vehicle link: "
+                        "ardurover --model JSON:127.0.0.1 flies this yacht (UDP 9002 + 10 N)")
+    j.add_argument("--ardupilot-parm", default=None, metavar="FILE",
+                   help="ArduPilot parameter file giving the servo channels and PWM ranges "
+                        "(default missions/ardupilot/xj12.parm)")
+    j.add_argument("--json-port", type=int, default=None,
+                   help="UDP port of the JSON backend (default 9002 + 10 N)")
+    j.add_argument("--hold", action="store_true",
+                   help="keep the yacht moored at its initial state (ArduPilot's clock running) "
+                        "until SIGUSR1: the run's t = 0 is the release")
     return ap
 
 
@@ -616,6 +641,14 @@ def _simulation_from_args(args):
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    if args.ardupilot_json:
+        from sitl import ardupilot_json
+        try:
+            _, rate, max_time = _simulation_from_args(args)
+        except (ValueError, OSError) as exc:
+            print(f"sitl: error: {exc}", file=sys.stderr)
+            return 2
+        return ardupilot_json.main(args, lambda: _simulation_from_args(args)[0], rate, max_time)
     try:
         sim, rate, max_time = _simulation_from_args(args)
         sysid = args.sysid if args.sysid is not None else mlinks.default_system_id(args.instance)

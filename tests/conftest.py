@@ -35,11 +35,11 @@ def udp_port():
 
 
 #: Test modules that keep a core busy for minutes (campaigns, multi-seed closed loops) or that
-#: time real-time processes (fault, HIL and real-client tests). With `-n 2` they share one xdist
+#: time real-time processes (fault, HIL, real-client and ArduPilot SITL tests). With `-n 2` they share one xdist
 #: worker (``--dist loadgroup`` in the Makefile), so a real-time test never runs beside a
 #: campaign: beside one, GPS-outage and GCS-loss tests missed their timing windows.
 _ONE_WORKER_MODULES = ("test_envelope", "test_claims", "test_campaign", "test_faults", "test_hil",
-                       "test_real_clients")
+                       "test_real_clients", "test_ardupilot_json")
 
 
 def pytest_collection_modifyitems(config, items):

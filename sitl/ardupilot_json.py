@@ -1,0 +1,486 @@
+"""The SITL as an ArduPilot JSON physics backend: ``python -m sitl --ardupilot-json``.
+
+ArduPilot's SITL firmware (``ardurover --model JSON:127.0.0.1``) flies an external physics model
+through a small UDP protocol (docs/ardupilot.md, section "The JSON protocol", describes it in this
+project's words). This module is that external model: the same plant, environment, seed, servos
+and truth log as the normal SITL process (``sitl/process.py``), but spoken to by ArduPilot instead
+of this project's autopilot.
+
+The exchange is a lockstep, one UDP datagram each way per frame:
+
+- ArduPilot sends a binary servo packet (magic 18458 with 16 PWM channels, or 29569 with 32),
+  carrying its frame rate and a frame counter;
+- the backend answers with one compact JSON line of the vehicle's state at the new time
+  (timestamp, body gyro and specific force, NED position and velocity about home, Euler attitude,
+  apparent wind for ``windvane``), framed by newlines.
+
+A packet whose counter did not change is a resend (ArduPilot repeats its packet when it has waited
+a second for an answer): it is answered with the last line again, without stepping. A counter that
+goes backwards is a restarted ArduPilot: the simulation starts again from its initial state (same
+seed, so the same gusts and waves) and the truth log is rewritten from t = 0.
+
+Frames and physics steps: the plant keeps its own RK4 step (the scenario's ``physics_dt_s``, 0.05 s
+by default, as for every other controller). ArduPilot asks for ``frame_rate`` frames per second
+(``SIM_RATE_HZ``); each physics step is split into ``n = round(frame_rate * physics_dt)`` frames
+(at least 1). At the first frame of a step the latest PWM becomes the servo commands and the plant
+is advanced one step; the frames inside the step report the state linearly interpolated between
+the two ends (Euler angles and position), with the velocity, the Euler rates and hence the gyro
+constant over the step, so the gyro is exactly consistent with the attitude sent. The specific
+force is the change of NED velocity from one step to the next, minus gravity, in body axes.
+
+Conventions of the state line (ArduPilot's): body axes forward-right-down; ``gyro`` = (p, q, r)
+body rates, rad/s; ``accel_body`` = specific force, m/s^2, (0, 0, -9.81) at rest; ``position`` and
+``velocity`` north-east-down about home, m and m/s (down is 0: the yacht does not heave);
+``attitude`` = (roll, pitch, yaw), rad, yaw clockwise from north, pitch 0 (no pitch in the
+4-DOF plant); ``windvane.direction`` = the direction the apparent wind comes from, clockwise from
+the bow, rad (0 head to wind), and ``windvane.speed`` = apparent wind speed, m/s: the masthead
+anemometer's latest measurement, with the same noise and rate as the project's controllers see.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import select
+import signal
+import socket
+import struct
+import sys
+import time
+from typing import NamedTuple
+
+from sitl.sensors import AnemometerMeasurement
+
+#: Servo packet magic numbers: 16 channels, and 32 channels (ArduPilot's SERVO_32_ENABLE = 1).
+MAGIC_16 = 18458
+MAGIC_32 = 29569
+_HEADER = struct.Struct("<HHI")           # magic, frame_rate (Hz), frame_count
+_PACKETS = {MAGIC_16: struct.Struct("<HHI16H"), MAGIC_32: struct.Struct("<HHI32H")}
+
+#: UDP port of the backend for instance 0; instance N uses JSON_PORT + 10 N (ArduPilot's -I N).
+JSON_PORT = 9002
+#: Frames per simulated second the backend answers with (timestamps 1/60 s apart): 3 per 0.05 s
+#: physics step, above Rover's 50 Hz main loop. ArduPilot follows the timestamps it receives, so
+#: the frame rate in its servo packets (SIM_RATE_HZ, 1200 Hz by default) is not used: at 1200 Hz
+#: the exchange, not the physics, would set the speed (1.4x real time measured).
+FRAME_RATE_HZ = 60.0
+#: Standard gravity, m/s^2 (the specific force at rest is (0, 0, -G)).
+GRAVITY = 9.80665
+#: ArduPilot's servo output functions the backend reads: ground steering (the rudder) and the
+#: mainsail sheet.
+FUNCTION_GROUND_STEERING = 26
+FUNCTION_MAINSAIL = 89
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+#: The parameter file shipped for this yacht: servo channels and PWM ranges, sensors, sailing.
+DEFAULT_PARM = os.path.join(ROOT, "missions", "ardupilot", "xj12.parm")
+
+
+class ServoPacket(NamedTuple):
+    """One servo packet from ArduPilot."""
+
+    magic: int
+    frame_rate: int        # Hz, ArduPilot's SIM_RATE_HZ
+    frame_count: int       # increments per frame; resets when ArduPilot restarts
+    pwm: tuple             # 16 or 32 PWM values, us (channel 1 first)
+
+
+def parse_servo_packet(data: bytes) -> ServoPacket:
+    """Decode a servo packet.
+
+    Raises
+    ------
+    ValueError
+        For an unknown magic number or a packet of the wrong length for its magic.
+    """
+    if len(data) < _HEADER.size:
+        raise ValueError(f"servo packet too short: {len(data)} bytes")
+    magic = _HEADER.unpack_from(data)[0]
+    fmt = _PACKETS.get(magic)
+    if fmt is None:
+        raise ValueError(f"unknown servo packet magic {magic}")
+    if len(data) != fmt.size:
+        raise ValueError(f"servo packet with magic {magic}: {len(data)} bytes, expected {fmt.size}")
+    fields = fmt.unpack(data)
+    return ServoPacket(fields[0], fields[1], fields[2], tuple(fields[3:]))
+
+
+def servo_packet(frame_count: int, pwm, frame_rate: int = 100, channels: int = 16) -> bytes:
+    """Encode a servo packet as ArduPilot sends it (for tests and tools)."""
+    magic = MAGIC_16 if channels == 16 else MAGIC_32
+    pwm = list(pwm) + [0] * (channels - len(pwm))
+    return _PACKETS[magic].pack(magic, frame_rate, frame_count, *pwm[:channels])
+
+
+def read_parm(path: str) -> dict:
+    """An ArduPilot parameter file (``NAME VALUE`` per line, ``#`` comments) as a dict."""
+    out = {}
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            line = line.split("#", 1)[0].strip()
+            if not line:
+                continue
+            parts = line.replace(",", " ").split()
+            if len(parts) < 2:
+                raise ValueError(f"{path}: cannot read parameter line {line!r}")
+            out[parts[0].upper()] = float(parts[1])
+    return out
+
+
+class ServoMap:
+    """PWM -> rudder angle and sheet from ArduPilot's servo parameters.
+
+    The rudder is the channel whose ``SERVOn_FUNCTION`` is 26 (ground steering): ``SERVOn_TRIM``
+    is the rudder centred, ``SERVOn_MAX`` full to starboard (ArduPilot's positive steering turns
+    right, so does this plant's positive rudder) and ``SERVOn_MIN`` full to port, each mapped to
+    the servo's end stop. The sheet is the channel with function 89 (mainsail): ``SERVOn_MIN`` is
+    sheeted hard in (ArduPilot's mainsail output 0, ``SAIL_ANGLE_MIN``) and ``SERVOn_MAX`` fully
+    eased (output 100, ``SAIL_ANGLE_MAX``), linearly between the sheet servo's range. ``REVERSED``
+    swaps the ends. A PWM of 0 (channel not driven yet) leaves the command where it was.
+    """
+
+    def __init__(self, params: dict):
+        self.rudder = self._channel(params, FUNCTION_GROUND_STEERING, "rudder (ground steering)")
+        self.sail = self._channel(params, FUNCTION_MAINSAIL, "mainsail")
+
+    @staticmethod
+    def _channel(params, function, what):
+        for n in range(1, 33):
+            if int(params.get(f"SERVO{n}_FUNCTION", -1)) == function:
+                lo = params.get(f"SERVO{n}_MIN", 1100.0)
+                hi = params.get(f"SERVO{n}_MAX", 1900.0)
+                trim = params.get(f"SERVO{n}_TRIM", 0.5 * (lo + hi))
+                if not lo < trim < hi:
+                    raise ValueError(f"SERVO{n}: need MIN < TRIM < MAX, got {lo}, {trim}, {hi}")
+                return n, lo, trim, hi, bool(params.get(f"SERVO{n}_REVERSED", 0))
+        raise ValueError(f"no SERVOn_FUNCTION {function} ({what}) in the parameters")
+
+    def rudder_rad(self, pwm, rudder_min, rudder_max):
+        """Rudder angle for a PWM vector, rad (None when the channel is not driven)."""
+        n, lo, trim, hi, rev = self.rudder
+        value = pwm[n - 1] if n <= len(pwm) else 0
+        if value <= 0:
+            return None
+        x = (value - trim) / (hi - trim) if value >= trim else (value - trim) / (trim - lo)
+        x = max(-1.0, min(1.0, -x if rev else x))
+        return x * (rudder_max if x >= 0 else -rudder_min)
+
+    def sheet_rad(self, pwm, sheet_min, sheet_max):
+        """Sheet (maximum boom angle) for a PWM vector, rad (None when not driven)."""
+        n, lo, _, hi, rev = self.sail
+        value = pwm[n - 1] if n <= len(pwm) else 0
+        if value <= 0:
+            return None
+        x = max(0.0, min(1.0, (value - lo) / (hi - lo)))
+        if rev:
+            x = 1.0 - x
+        return sheet_min + x * (sheet_max - sheet_min)
+
+
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def state_record(t, north, east, roll, yaw, vel_north, vel_east, roll_rate, yaw_rate,
+                 accel_north, accel_east, wind_dir, wind_speed) -> dict:
+    """The JSON state of one frame in ArduPilot's conventions (see the module docstring).
+
+    ``roll_rate`` and ``yaw_rate`` are the Euler angle rates (d roll / dt, d yaw / dt), rad/s;
+    with pitch 0 the body rates are p = d roll/dt, q = d yaw/dt sin(roll), r = d yaw/dt cos(roll).
+    """
+    sr, cr = math.sin(roll), math.cos(roll)
+    sy, cy = math.sin(yaw), math.cos(yaw)
+    # Specific force f = a - g in NED, g = (0, 0, G); to body axes: yaw first, then roll.
+    fx = cy * accel_north + sy * accel_east
+    fy1 = -sy * accel_north + cy * accel_east
+    fz1 = -GRAVITY
+    return {
+        "timestamp": t,
+        "imu": {"gyro": [roll_rate, yaw_rate * sr, yaw_rate * cr],
+                "accel_body": [fx, cr * fy1 + sr * fz1, -sr * fy1 + cr * fz1]},
+        "position": [north, east, 0.0],
+        "velocity": [vel_north, vel_east, 0.0],
+        "attitude": [roll, 0.0, yaw],
+        "windvane": {"direction": wind_dir, "speed": wind_speed},
+    }
+
+
+def encode_line(record: dict) -> bytes:
+    """A state record as ArduPilot reads it: compact JSON (no spaces; ArduPilot's parser does
+    not accept a space after a colon), preceded and followed by a newline."""
+    return ("\n" + json.dumps(record, separators=(",", ":")) + "\n").encode("ascii")
+
+
+class JsonBackend:
+    """The physics side of ArduPilot's JSON SITL interface.
+
+    Parameters
+    ----------
+    make_simulation : callable
+        Returns a new ``sitl.simulation.Simulation`` in its initial state (called at start and
+        at every ArduPilot restart, so a restart starts the same run again).
+    servo_map : ServoMap
+    port : int
+        UDP port to listen on (127.0.0.1); 0 picks a free one (see :attr:`port`).
+    control_rate_hz : float
+        Truth log rate, Hz (one row per control period, as the normal SITL writes it).
+    max_time_s : float or None
+        Stop after this much simulation time, s.
+    truth_path, stats_path : str or None
+        The truth CSV (``sitl.process.TRUTH_COLUMNS``) and the run statistics JSON written at exit.
+    """
+
+    def __init__(self, make_simulation, servo_map, port=JSON_PORT, control_rate_hz=10.0,
+                 max_time_s=None, truth_path=None, stats_path=None, log=sys.stderr,
+                 host="127.0.0.1", frame_rate_hz=FRAME_RATE_HZ, hold=False):
+        self.frame_rate_hz = float(frame_rate_hz)
+        self.hold = bool(hold)
+        self.release_requested = False
+        self.make_simulation = make_simulation
+        self.servo_map = servo_map
+        self.max_time_s = max_time_s
+        self.truth_path = truth_path
+        self.stats_path = stats_path
+        self.log = log
+        self.control_rate_hz = float(control_rate_hz)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.sock.bind((host, int(port)))
+        self.port = self.sock.getsockname()[1]
+        self.stop_requested = False
+        self.frames = 0             # state lines sent for new frames
+        self.resends = 0            # resent servo packets answered without stepping
+        self.restarts = 0           # ArduPilot restarts (frame counter went backwards)
+        self.lost_frames = 0        # frame counter jumps (lost servo packets)
+        self.bad_packets = 0
+        self.channels = None
+        self.frame_rate = None
+        self._truth_fh = None
+        self._wall_start = None
+        self._reset()
+
+    def say(self, text):
+        print(f"sitl: {text}", file=self.log, flush=True)
+
+    # --- simulation -----------------------------------------------------------------------
+    def _reset(self):
+        self.sim = self.make_simulation()
+        sim = self.sim
+        self.steps_per_control = max(1, int(round(1.0 / (self.control_rate_hz * sim.dt))))
+        self.last_count = None
+        self.last_line = None
+        self.sub = 0                # frames per physics step (set from the first packet)
+        self.sub_index = 0          # frames of the current step already reported
+        self.wind = None            # latest anemometer (direction, speed)
+        self._prev = self._next = list(sim.state)
+        self._vel = self._prev_vel = self._velocity(self._prev, self._prev)
+        self._t0 = sim.time_s
+        self.held = self.hold       # moored at the initial pose until released (--hold)
+        self.release_requested = False
+        self.t_offset = 0.0         # JSON timestamp of simulation time 0 (the release), s
+        self._open_truth()
+
+    def _open_truth(self):
+        if self._truth_fh is not None:
+            self._truth_fh.close()
+            self._truth_fh = None
+        from sitl.process import open_truth_log
+        self._truth_fh, self._truth = open_truth_log(self.truth_path)
+
+    def _velocity(self, a, b):
+        """NED velocity over a step from state ``a`` to ``b`` (the first frame: from the
+        kinematics of ``a``, current included)."""
+        sim = self.sim
+        if a is b:
+            x, y, phi, psi, u, v = a[:6]
+            env = sim.env
+            return (u * math.cos(psi) - v * math.sin(psi) * math.cos(phi) + env.current_north,
+                    u * math.sin(psi) + v * math.cos(psi) * math.cos(phi) + env.current_east)
+        return ((b[0] - a[0]) / sim.dt, (b[1] - a[1]) / sim.dt)
+
+    def _apply_servos(self, pwm):
+        sim = self.sim
+        rudder = self.servo_map.rudder_rad(pwm, sim.rudder.min_angle, sim.rudder.max_angle)
+        sheet = self.servo_map.sheet_rad(pwm, sim.sail.min_angle, sim.sail.max_angle)
+        sim.command(sim.rudder.command if rudder is None else rudder,
+                    sim.sail.command if sheet is None else sheet)
+
+    def _physics_step(self):
+        """Sample at t (sensors, truth row), advance one RK4 step to t + dt."""
+        sim = self.sim
+        for m in sim.sample():
+            if isinstance(m, AnemometerMeasurement):
+                self.wind = (m.apparent_angle_rad, m.apparent_speed_mps)
+        if sim.steps % self.steps_per_control == 0:
+            self._write_truth()
+        self._prev = list(sim.state)
+        self._t0 = sim.time_s
+        sim.advance()
+        self._next = list(sim.state)
+        self._prev_vel = self._vel
+        self._vel = self._velocity(self._prev, self._next)
+
+    def _write_truth(self):
+        if self._truth_fh is not None:
+            from sitl.process import truth_row
+            self._truth.writerow(truth_row(self.sim, self.last_count or 0))
+
+    def _held_record(self):
+        """Moored at the initial pose: no motion, the timestamp still advancing."""
+        s, out = self.sim.state, self.sim.outputs
+        return state_record(self.t_offset, s[0], s[1], s[2], s[3], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                            _wrap(-out.apparent_wind_angle), out.apparent_wind_speed)
+
+    def _record(self, frac):
+        """The state at ``t0 + frac dt`` inside the current step (frac 1: its end)."""
+        sim, a, b = self.sim, self._prev, self._next
+        dt = sim.dt
+        d_roll = (b[2] - a[2]) / dt
+        d_yaw = _wrap(b[3] - a[3]) / dt
+        roll = a[2] + frac * (b[2] - a[2])
+        yaw = _wrap(a[3] + frac * _wrap(b[3] - a[3]))
+        if self.wind is None:
+            out = sim.outputs
+            wind = (_wrap(-out.apparent_wind_angle), out.apparent_wind_speed)
+        else:
+            wind = self.wind
+        vn, ve = self._vel
+        return state_record(self.t_offset + self._t0 + frac * dt, a[0] + frac * (b[0] - a[0]),
+                            a[1] + frac * (b[1] - a[1]), roll, yaw, vn, ve, d_roll, d_yaw,
+                            (vn - self._prev_vel[0]) / dt, (ve - self._prev_vel[1]) / dt,
+                            wind[0], wind[1])
+
+    # --- protocol -------------------------------------------------------------------------
+    def handle(self, data: bytes):
+        """Answer one datagram from ArduPilot; returns the bytes to send back (None: nothing)."""
+        try:
+            pkt = parse_servo_packet(data)
+        except ValueError as exc:
+            self.bad_packets += 1
+            if self.bad_packets <= 5:
+                self.say(f"ignored datagram: {exc}")
+            return None
+        if self.channels is None:
+            self.channels = len(pkt.pwm)
+        if self.last_count is not None and pkt.frame_count == self.last_count:
+            self.resends += 1
+            return self.last_line
+        if self.last_count is not None and pkt.frame_count < self.last_count:
+            self.restarts += 1
+            self.say(f"ArduPilot restarted (frame {pkt.frame_count} after {self.last_count}): "
+                     "the simulation starts again")
+            self._reset()
+        self.frame_rate = pkt.frame_rate
+        if self.last_count is None:
+            # First frame of a run: the initial state at t = 0, nothing stepped yet.
+            self.sub = max(1, int(round(self.frame_rate_hz * self.sim.dt)))
+            self.sub_index = self.sub
+            self._apply_servos(pkt.pwm)
+            line = encode_line(self._held_record() if self.held else self._record(0.0))
+        elif self.held:
+            # Moored: ArduPilot's clock runs (its EKF converges, it arms and enters AUTO) while
+            # the plant waits at t = 0 for the release (SIGUSR1), so every controller's run
+            # starts at t = 0 from the same state.
+            if self.release_requested:
+                self.held = False
+                self.t_offset += self.sim.dt / self.sub
+                self.say(f"released at ArduPilot time {self.t_offset:.2f} s: simulation t = 0")
+                self._apply_servos(pkt.pwm)
+                line = encode_line(self._record(0.0))
+            else:
+                self.t_offset += self.sim.dt / self.sub
+                line = encode_line(self._held_record())
+        else:
+            if pkt.frame_count > self.last_count + 1:
+                self.lost_frames += pkt.frame_count - self.last_count - 1
+            if self.sub_index >= self.sub:
+                self._apply_servos(pkt.pwm)
+                self._physics_step()
+                self.sub_index = 0
+            self.sub_index += 1
+            line = encode_line(self._record(self.sub_index / self.sub))
+            self.frames += 1
+        self.last_count = pkt.frame_count
+        self.last_line = line
+        return line
+
+    def _finished(self):
+        return self.stop_requested or (self.max_time_s is not None
+                                       and self.sim.time_s >= self.max_time_s - 1e-9)
+
+    def run(self) -> int:
+        self.say(f"ArduPilot JSON backend on udp 127.0.0.1:{self.port}: waiting for ArduPilot "
+                 f"(--model JSON:127.0.0.1)")
+        sock = self.sock
+        try:
+            while not self._finished():
+                ready, _, _ = select.select([sock], [], [], 0.2)
+                if not ready:
+                    continue
+                while True:
+                    try:
+                        data, addr = sock.recvfrom(512, socket.MSG_DONTWAIT)
+                    except (BlockingIOError, InterruptedError):
+                        break
+                    if self._wall_start is None:
+                        self._wall_start = time.monotonic()
+                        self.say(f"ArduPilot connected from {addr[0]}:{addr[1]}")
+                    reply = self.handle(data)
+                    if reply is not None:
+                        sock.sendto(reply, addr)
+                    if self._finished():
+                        break
+            self.say(f"done at t = {self.sim.time_s:.1f} s: {self.frames} frames, "
+                     f"{self.resends} resends, {self.restarts} restarts")
+            return 0
+        finally:
+            self.close()
+
+    def stats(self) -> dict:
+        out = {"mode": "ardupilot-json", "frames": self.frames, "resends": self.resends,
+               "restarts": self.restarts, "lost_frames": self.lost_frames,
+               "bad_packets": self.bad_packets, "channels": self.channels,
+               "ardupilot_frame_rate_hz": self.frame_rate, "frame_rate_hz": self.frame_rate_hz,
+               "frames_per_physics_step": self.sub,
+               "sim_time_s": self.sim.time_s, "port": self.port,
+               "release_timestamp_s": None if self.held else self.t_offset}
+        if self._wall_start is not None:
+            wall = time.monotonic() - self._wall_start
+            out["wall_time_s"] = wall
+            out["real_time_factor"] = self.sim.time_s / wall if wall > 0 else None
+        return out
+
+    def close(self):
+        if self.stats_path:
+            with open(self.stats_path, "w", encoding="utf-8") as fh:
+                json.dump(self.stats(), fh, indent=2)
+            self.stats_path = None
+        if self._truth_fh is not None:
+            self._truth_fh.close()
+            self._truth_fh = None
+        self.sock.close()
+
+
+def main(args, make_simulation, rate, max_time) -> int:
+    """``python -m sitl --ardupilot-json`` (called by ``sitl.process.main`` with its parsed
+    arguments and the simulation they describe)."""
+    try:
+        servo_map = ServoMap(read_parm(args.ardupilot_parm or DEFAULT_PARM))
+        port = args.json_port if args.json_port is not None else JSON_PORT + 10 * args.instance
+        backend = JsonBackend(make_simulation, servo_map, port, rate, max_time, args.truth,
+                              args.stats, hold=args.hold)
+    except (ValueError, OSError) as exc:
+        print(f"sitl: error: {exc}", file=sys.stderr)
+        return 2
+
+    def _stop(signum, frame):
+        backend.stop_requested = True
+
+    def _release(signum, frame):
+        backend.release_requested = True
+
+    signal.signal(signal.SIGINT, _stop)
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGUSR1, _release)
+    return backend.run()
