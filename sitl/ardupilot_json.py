@@ -20,13 +20,15 @@ goes backwards is a restarted ArduPilot: the simulation starts again from its in
 seed, so the same gusts and waves) and the truth log is rewritten from t = 0.
 
 Frames and physics steps: the plant keeps its own RK4 step (the scenario's ``physics_dt_s``, 0.05 s
-by default, as for every other controller). ArduPilot asks for ``frame_rate`` frames per second
-(``SIM_RATE_HZ``); each physics step is split into ``n = round(frame_rate * physics_dt)`` frames
-(at least 1). At the first frame of a step the latest PWM becomes the servo commands and the plant
-is advanced one step; the frames inside the step report the state linearly interpolated between
-the two ends (Euler angles and position), with the velocity, the Euler rates and hence the gyro
-constant over the step, so the gyro is exactly consistent with the attitude sent. The specific
-force is the change of NED velocity from one step to the next, minus gravity, in body axes.
+by default, as for every other controller); the frames are ``1 / SIM_RATE_HZ`` apart (the
+parameter file's value, 50 Hz: one frame per loop of Rover's 50 Hz main loop), whatever the frame
+rate ArduPilot puts in its packets (it follows the timestamps it receives). When a frame's time
+passes the end of the current physics step, the latest PWM becomes the servo commands and the
+plant is advanced one step; a frame inside a step reports the state linearly interpolated between
+the step's two ends (Euler angles and position). The velocity and the Euler rates (hence the
+gyro) are the mean over the frame, the change since the previous frame divided by the frame time,
+so the gyro is exactly consistent with the attitude sent and the velocity with the position; the
+specific force is the change of that velocity over the frame, minus gravity, in body axes.
 
 Conventions of the state line (ArduPilot's): body axes forward-right-down; ``gyro`` = (p, q, r)
 body rates, rad/s; ``accel_body`` = specific force, m/s^2, (0, 0, -9.81) at rest; ``position`` and
@@ -41,7 +43,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import select
 import signal
 import socket
 import struct
@@ -59,11 +60,11 @@ _PACKETS = {MAGIC_16: struct.Struct("<HHI16H"), MAGIC_32: struct.Struct("<HHI32H
 
 #: UDP port of the backend for instance 0; instance N uses JSON_PORT + 10 N (ArduPilot's -I N).
 JSON_PORT = 9002
-#: Frames per simulated second the backend answers with (timestamps 1/60 s apart): 3 per 0.05 s
-#: physics step, above Rover's 50 Hz main loop. ArduPilot follows the timestamps it receives, so
-#: the frame rate in its servo packets (SIM_RATE_HZ, 1200 Hz by default) is not used: at 1200 Hz
-#: the exchange, not the physics, would set the speed (1.4x real time measured).
-FRAME_RATE_HZ = 60.0
+#: Frames per simulated second when the parameter file sets no SIM_RATE_HZ: Rover's 50 Hz main
+#: loop. ArduPilot follows the timestamps it receives, so the frame rate in its servo packets
+#: (1200 Hz unless set) is not used: at 1200 Hz the exchange, not the physics, would set the
+#: speed (1.4x real time measured).
+FRAME_RATE_HZ = 50.0
 #: Standard gravity, m/s^2 (the specific force at rest is (0, 0, -G)).
 GRAVITY = 9.80665
 #: ArduPilot's servo output functions the backend reads: ground steering (the rudder) and the
@@ -206,10 +207,28 @@ def state_record(t, north, east, roll, yaw, vel_north, vel_east, roll_rate, yaw_
     }
 
 
+_LINE = ('\n{"timestamp":%r,"imu":{"gyro":[%r,%r,%r],"accel_body":[%r,%r,%r]},'
+         '"position":[%r,%r,%r],"velocity":[%r,%r,%r],"attitude":[%r,%r,%r],'
+         '"windvane":{"direction":%r,"speed":%r}}\n')
+
+
 def encode_line(record: dict) -> bytes:
     """A state record as ArduPilot reads it: compact JSON (no spaces; ArduPilot's parser does
-    not accept a space after a colon), preceded and followed by a newline."""
-    return ("\n" + json.dumps(record, separators=(",", ":")) + "\n").encode("ascii")
+    not accept a space after a colon), preceded and followed by a newline. Formatted directly
+    (the same text as ``json.dumps(record, separators=(",", ":"))``, in a third of the time).
+
+    Raises
+    ------
+    ValueError
+        For a non-finite number (JSON has none; ArduPilot would read garbage).
+    """
+    imu, wv = record["imu"], record["windvane"]
+    values = (record["timestamp"], *imu["gyro"], *imu["accel_body"], *record["position"],
+              *record["velocity"], *record["attitude"], wv["direction"], wv["speed"])
+    values = tuple(float(v) for v in values)
+    if not all(map(math.isfinite, values)):
+        raise ValueError(f"non-finite value in the state line: {values}")
+    return (_LINE % values).encode("ascii")
 
 
 class JsonBackend:
@@ -270,11 +289,11 @@ class JsonBackend:
         self.steps_per_control = max(1, int(round(1.0 / (self.control_rate_hz * sim.dt))))
         self.last_count = None
         self.last_line = None
-        self.sub = 0                # frames per physics step (set from the first packet)
-        self.sub_index = 0          # frames of the current step already reported
+        self.frame_dt = 1.0 / self.frame_rate_hz
+        self.frame_index = 0        # frames since simulation time 0 (frame time = index * dt)
         self.wind = None            # latest anemometer (direction, speed)
         self._prev = self._next = list(sim.state)
-        self._vel = self._prev_vel = self._velocity(self._prev, self._prev)
+        self._last = None           # (t, north, east, roll, yaw, v_north, v_east) last sent
         self._t0 = sim.time_s
         self.held = self.hold       # moored at the initial pose until released (--hold)
         self.release_requested = False
@@ -287,17 +306,6 @@ class JsonBackend:
             self._truth_fh = None
         from sitl.process import open_truth_log
         self._truth_fh, self._truth = open_truth_log(self.truth_path)
-
-    def _velocity(self, a, b):
-        """NED velocity over a step from state ``a`` to ``b`` (the first frame: from the
-        kinematics of ``a``, current included)."""
-        sim = self.sim
-        if a is b:
-            x, y, phi, psi, u, v = a[:6]
-            env = sim.env
-            return (u * math.cos(psi) - v * math.sin(psi) * math.cos(phi) + env.current_north,
-                    u * math.sin(psi) + v * math.cos(psi) * math.cos(phi) + env.current_east)
-        return ((b[0] - a[0]) / sim.dt, (b[1] - a[1]) / sim.dt)
 
     def _apply_servos(self, pwm):
         sim = self.sim
@@ -318,8 +326,6 @@ class JsonBackend:
         self._t0 = sim.time_s
         sim.advance()
         self._next = list(sim.state)
-        self._prev_vel = self._vel
-        self._vel = self._velocity(self._prev, self._next)
 
     def _write_truth(self):
         if self._truth_fh is not None:
@@ -333,23 +339,38 @@ class JsonBackend:
                             _wrap(-out.apparent_wind_angle), out.apparent_wind_speed)
 
     def _record(self, frac):
-        """The state at ``t0 + frac dt`` inside the current step (frac 1: its end)."""
+        """The state at ``t0 + frac dt`` inside the current step (frac 1: its end).
+
+        Rates are differences from the previous frame sent (the mean over the frame), so that
+        integrating the gyro and the velocity over a frame gives exactly the change of attitude
+        and position sent; on the first frame (and after the release) they are the plant's own.
+        """
         sim, a, b = self.sim, self._prev, self._next
-        dt = sim.dt
-        d_roll = (b[2] - a[2]) / dt
-        d_yaw = _wrap(b[3] - a[3]) / dt
+        t = self._t0 + frac * sim.dt
+        north = a[0] + frac * (b[0] - a[0])
+        east = a[1] + frac * (b[1] - a[1])
         roll = a[2] + frac * (b[2] - a[2])
         yaw = _wrap(a[3] + frac * _wrap(b[3] - a[3]))
+        last = self._last
+        if last is None or t - last[0] <= 1e-12:
+            x, y, phi, psi, u, v, p, r = sim.state
+            env = sim.env
+            vn = u * math.cos(psi) - v * math.sin(psi) * math.cos(phi) + env.current_north
+            ve = u * math.sin(psi) + v * math.cos(psi) * math.cos(phi) + env.current_east
+            d_roll, d_yaw, an, ae = p, r * math.cos(phi), 0.0, 0.0
+        else:
+            h = t - last[0]
+            vn, ve = (north - last[1]) / h, (east - last[2]) / h
+            d_roll, d_yaw = (roll - last[3]) / h, _wrap(yaw - last[4]) / h
+            an, ae = (vn - last[5]) / h, (ve - last[6]) / h
+        self._last = (t, north, east, roll, yaw, vn, ve)
         if self.wind is None:
             out = sim.outputs
             wind = (_wrap(-out.apparent_wind_angle), out.apparent_wind_speed)
         else:
             wind = self.wind
-        vn, ve = self._vel
-        return state_record(self.t_offset + self._t0 + frac * dt, a[0] + frac * (b[0] - a[0]),
-                            a[1] + frac * (b[1] - a[1]), roll, yaw, vn, ve, d_roll, d_yaw,
-                            (vn - self._prev_vel[0]) / dt, (ve - self._prev_vel[1]) / dt,
-                            wind[0], wind[1])
+        return state_record(self.t_offset + t, north, east, roll, yaw, vn, ve, d_roll, d_yaw,
+                            an, ae, wind[0], wind[1])
 
     # --- protocol -------------------------------------------------------------------------
     def handle(self, data: bytes):
@@ -374,8 +395,6 @@ class JsonBackend:
         self.frame_rate = pkt.frame_rate
         if self.last_count is None:
             # First frame of a run: the initial state at t = 0, nothing stepped yet.
-            self.sub = max(1, int(round(self.frame_rate_hz * self.sim.dt)))
-            self.sub_index = self.sub
             self._apply_servos(pkt.pwm)
             line = encode_line(self._held_record() if self.held else self._record(0.0))
         elif self.held:
@@ -384,22 +403,22 @@ class JsonBackend:
             # starts at t = 0 from the same state.
             if self.release_requested:
                 self.held = False
-                self.t_offset += self.sim.dt / self.sub
+                self.t_offset += self.frame_dt
                 self.say(f"released at ArduPilot time {self.t_offset:.2f} s: simulation t = 0")
                 self._apply_servos(pkt.pwm)
                 line = encode_line(self._record(0.0))
             else:
-                self.t_offset += self.sim.dt / self.sub
+                self.t_offset += self.frame_dt
                 line = encode_line(self._held_record())
         else:
             if pkt.frame_count > self.last_count + 1:
                 self.lost_frames += pkt.frame_count - self.last_count - 1
-            if self.sub_index >= self.sub:
+            self.frame_index += 1
+            frame_time = self.frame_index * self.frame_dt
+            while frame_time > self.sim.time_s + 1e-9:
                 self._apply_servos(pkt.pwm)
                 self._physics_step()
-                self.sub_index = 0
-            self.sub_index += 1
-            line = encode_line(self._record(self.sub_index / self.sub))
+            line = encode_line(self._record((frame_time - self._t0) / self.sim.dt))
             self.frames += 1
         self.last_count = pkt.frame_count
         self.last_line = line
@@ -413,24 +432,22 @@ class JsonBackend:
         self.say(f"ArduPilot JSON backend on udp 127.0.0.1:{self.port}: waiting for ArduPilot "
                  f"(--model JSON:127.0.0.1)")
         sock = self.sock
+        sock.settimeout(0.2)
         try:
             while not self._finished():
-                ready, _, _ = select.select([sock], [], [], 0.2)
-                if not ready:
+                # One blocking receive per frame: the lockstep's cost is the round trip.
+                try:
+                    data, addr = sock.recvfrom(512)
+                except socket.timeout:
                     continue
-                while True:
-                    try:
-                        data, addr = sock.recvfrom(512, socket.MSG_DONTWAIT)
-                    except (BlockingIOError, InterruptedError):
-                        break
-                    if self._wall_start is None:
-                        self._wall_start = time.monotonic()
-                        self.say(f"ArduPilot connected from {addr[0]}:{addr[1]}")
-                    reply = self.handle(data)
-                    if reply is not None:
-                        sock.sendto(reply, addr)
-                    if self._finished():
-                        break
+                except InterruptedError:
+                    continue
+                if self._wall_start is None:
+                    self._wall_start = time.monotonic()
+                    self.say(f"ArduPilot connected from {addr[0]}:{addr[1]}")
+                reply = self.handle(data)
+                if reply is not None:
+                    sock.sendto(reply, addr)
             self.say(f"done at t = {self.sim.time_s:.1f} s: {self.frames} frames, "
                      f"{self.resends} resends, {self.restarts} restarts")
             return 0
@@ -442,13 +459,13 @@ class JsonBackend:
                "restarts": self.restarts, "lost_frames": self.lost_frames,
                "bad_packets": self.bad_packets, "channels": self.channels,
                "ardupilot_frame_rate_hz": self.frame_rate, "frame_rate_hz": self.frame_rate_hz,
-               "frames_per_physics_step": self.sub,
                "sim_time_s": self.sim.time_s, "port": self.port,
                "release_timestamp_s": None if self.held else self.t_offset}
         if self._wall_start is not None:
             wall = time.monotonic() - self._wall_start
             out["wall_time_s"] = wall
             out["real_time_factor"] = self.sim.time_s / wall if wall > 0 else None
+        out["cpu_s"] = time.process_time()
         return out
 
     def close(self):
@@ -466,10 +483,12 @@ def main(args, make_simulation, rate, max_time) -> int:
     """``python -m sitl --ardupilot-json`` (called by ``sitl.process.main`` with its parsed
     arguments and the simulation they describe)."""
     try:
-        servo_map = ServoMap(read_parm(args.ardupilot_parm or DEFAULT_PARM))
+        params = read_parm(args.ardupilot_parm or DEFAULT_PARM)
+        servo_map = ServoMap(params)
         port = args.json_port if args.json_port is not None else JSON_PORT + 10 * args.instance
         backend = JsonBackend(make_simulation, servo_map, port, rate, max_time, args.truth,
-                              args.stats, hold=args.hold)
+                              args.stats, hold=args.hold,
+                              frame_rate_hz=params.get("SIM_RATE_HZ", FRAME_RATE_HZ))
     except (ValueError, OSError) as exc:
         print(f"sitl: error: {exc}", file=sys.stderr)
         return 2

@@ -19,6 +19,7 @@ from sitl.ardupilot_json import (DEFAULT_PARM, GRAVITY, MAGIC_16, MAGIC_32, Json
 from sitl.simulation import Simulation
 
 CALM = {"wind": {"speed_mps": 6.0, "from_deg": 90.0, "gusts": False}, "waves": {"enabled": False}}
+FRAME_DT = 1.0 / read_parm(DEFAULT_PARM)["SIM_RATE_HZ"]
 QUIET = {"anemometer": {"angle_noise_deg": 0.0, "speed_noise_mps": 0.0}}
 
 
@@ -140,7 +141,7 @@ def test_state_line_fields_frames_and_signs(backend):
     assert first["windvane"]["speed"] == pytest.approx(6.0 + u, rel=0.05)
     states = [b.frame(k) for k in range(2, 40)]
     dt = states[1]["timestamp"] - states[0]["timestamp"]
-    assert dt == pytest.approx(0.05 / 3, abs=1e-6)          # 60 frames per second
+    assert dt == pytest.approx(FRAME_DT, abs=1e-9)          # 50 frames per second
     for a, c in zip(states, states[1:]):
         assert c["timestamp"] == pytest.approx(a["timestamp"] + dt, abs=1e-6)
         # The gyro is consistent with the Euler angles sent: p = d roll/dt, and with pitch 0
@@ -184,7 +185,7 @@ def test_resent_frame_does_not_advance_the_plant(backend, tmp_path):
         assert b.send_raw(servo_packet(9, (1500, 0, 0, 1500))) == last
     assert b.backend.sim.steps == steps and b.backend.resends == 5
     nxt = strict_json(b.send_raw(servo_packet(10, (1500, 0, 0, 1500))))
-    assert nxt["timestamp"] == pytest.approx(strict_json(last)["timestamp"] + 0.05 / 3, abs=1e-6)
+    assert nxt["timestamp"] == pytest.approx(strict_json(last)["timestamp"] + FRAME_DT, abs=1e-6)
 
 
 def test_frame_count_reset_restarts_the_simulation(backend):
@@ -196,7 +197,7 @@ def test_frame_count_reset_restarts_the_simulation(backend):
     again = b.frame(1)                                        # ArduPilot restarted
     assert b.backend.restarts == 1
     assert again == first
-    assert b.frame(2)["timestamp"] == pytest.approx(0.05 / 3, abs=1e-6)
+    assert b.frame(2)["timestamp"] == pytest.approx(FRAME_DT, abs=1e-6)
     # The truth log restarts too: it describes the current run from t = 0.
     for k in range(3, 40):
         b.frame(k)
@@ -235,4 +236,120 @@ def test_garbage_is_ignored_and_held_start_waits_for_release(backend):
     moving = [b.frame(k) for k in range(30, 60)]
     assert moving[-1]["position"][0] > 0.5 and b.backend.sim.steps > 5
     assert b.backend.stats()["release_timestamp_s"] == pytest.approx(
-        held[-1]["timestamp"] + 0.05 / 3, abs=1e-6)
+        held[-1]["timestamp"] + FRAME_DT, abs=1e-6)
+
+
+def test_encode_line_is_compact_json_of_the_record():
+    from sitl.ardupilot_json import encode_line, state_record
+    rec = state_record(12.5, 1.0, -2.0, 0.1, -3.0, 0.5, 4.0, 0.01, -0.02, 0.3, -0.4, 1.2, 7.5)
+    line = encode_line(rec)
+    assert line == b"\n" + json.dumps(rec, separators=(",", ":")).encode() + b"\n"
+    assert strict_json(line) == rec
+    with pytest.raises(ValueError):
+        encode_line(state_record(math.nan, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0))
+
+
+# --- with the ardurover SITL binary --------------------------------------------------------
+def _ardurover():
+    from tools.ardupilot import ArduPilotNotFound, find_ardurover
+    try:
+        return find_ardurover()
+    except ArduPilotNotFound as exc:
+        pytest.skip(f"ArduPilot Rover SITL binary not available: {exc}")
+
+
+SMALL_RECTANGLE = os.path.join(os.path.dirname(__file__), "data", "ardupilot_rectangle.yaml")
+
+
+def test_rectangle_completes_under_ardupilot(tmp_path):
+    """ArduPilot Rover sails the (quarter-size) rectangle through the two processes: mission
+    upload, arm, AUTO, every waypoint, scored from the truth log like the other controllers."""
+    _ardurover()
+    from tools.ardupilot import run_ardupilot
+    from tools.scenario import load_scenario
+
+    res = run_ardupilot(load_scenario(SMALL_RECTANGLE), "ardupilot",
+                        json_path=str(tmp_path / "rect.json"), wall_timeout_s=120)
+    assert res["mission_complete"], res["ardupilot"]["status_texts"][-10:]
+    assert res["waypoints_reached"] == [1, 2, 3, 4]
+    assert res["waypoint_times_s"] == sorted(res["waypoint_times_s"])
+    assert 0 < res["travel_time_s"] < 900
+    assert [leg["from"] for leg in res["legs"]] == [0, 1, 2, 3]
+    zones = [max(leg["mode_fraction"], key=leg["mode_fraction"].get) for leg in res["legs"]]
+    assert zones == ["crosswind", "downwind", "crosswind", "upwind"]
+    assert res["legs"][3]["tacks"] >= 1                        # beat up the upwind leg
+    assert res["processes"]["sitl_stats"]["restarts"] == 0
+    assert res["processes"]["sitl_stats"]["bad_packets"] == 0
+    assert res["max_heel_deg"] < 40
+    assert (tmp_path / "rect.csv").exists()
+    texts = " ".join(t["text"] for t in res["ardupilot"]["status_texts"])
+    assert "Reached waypoint" in texts
+    out = (tmp_path / "rect_run" / "ardurover.out").read_text()
+    for field in ("timestamp", "gyro", "accel_body", "position", "attitude", "velocity",
+                  "windvane: direction", "windvane: speed"):
+        assert field in out, f"ArduPilot did not read {field!r} from the JSON lines"
+
+
+def test_resends_and_restart_with_real_ardurover(tmp_path, processes):
+    """A paused backend makes ardurover resend its frame (answered without stepping); a killed
+    and restarted ardurover (frame count back to 0) restarts the simulation and its truth log."""
+    import signal
+    import time
+
+    from tools.ardupilot import ArduRover, BASE_PARM, _wait_output, free_instance
+    from tools.hil import python_module
+
+    binary = _ardurover()
+    n = free_instance()
+    truth, stats = tmp_path / "truth.csv", tmp_path / "stats.json"
+    backend = processes("sitl", python_module(
+        "sitl", "--ardupilot-json", "-I", n, "--scenario", SMALL_RECTANGLE, "--truth", truth,
+        "--stats", stats))
+    assert _wait_output(backend, "waiting for ArduPilot", 30)
+    rovers = []
+
+    def start_rover(k):
+        rover = ArduRover(binary, n, 38.87, 121.53, 0.0, [BASE_PARM],
+                          str(tmp_path / f"ardurover{k}.out"))
+        rovers.append(rover)
+        assert _wait_output(rover, "Waiting for connection", 30), rover.output()
+        client = socket.create_connection(("127.0.0.1", rover.mavlink_port), timeout=10)
+        assert _wait_output(rover, "JSON received", 30), rover.output()
+        return rover, client
+
+    try:
+        rover, client = start_rover(1)
+        time.sleep(1.0)
+        os.kill(backend.pid, signal.SIGSTOP)          # the physics stops answering
+        time.sleep(2.5)
+        os.kill(backend.pid, signal.SIGCONT)
+        time.sleep(1.0)
+        assert "resending servos" in rover.output()
+        rover.stop()
+        client.close()
+        rover, client = start_rover(2)               # a new ArduPilot: frame count from 0
+        time.sleep(1.0)
+        rover.stop()
+        client.close()
+    finally:
+        for r in rovers:
+            r.stop()
+    backend.stop()
+    s = json.loads(stats.read_text())
+    assert s["resends"] >= 1 and s["restarts"] == 1 and s["bad_packets"] == 0
+    times = [float(r.split(",")[0]) for r in truth.read_text().splitlines()[1:]]
+    assert times[0] == 0.0 and times == sorted(times)
+    assert all(abs(b - a - 0.1) < 1e-6 for a, b in zip(times, times[1:]))
+    assert s["sim_time_s"] == pytest.approx(times[-1], abs=0.11)
+
+
+def test_tacks_and_gybes_read_off_the_truth():
+    from tools.ardupilot import count_board_changes
+    d = math.radians
+    # Wind from the north: heading 45 -> -45 through 0 is a tack; -135 -> 135 through 180 a gybe;
+    # a wobble about dead downwind that stays within the band is neither.
+    headings = [45, 20, 5, -10, -30, -45, -90, -135, -160, -175, 175, 160, 135, 170, 190, 172]
+    t = list(range(len(headings)))
+    events = count_board_changes(t, [d(h) for h in headings], [0.0] * len(t), [2] * len(t))
+    assert [e[2] for e in events] == ["tack", "gybe"]
+    assert events[0][:2] == (4, 2) and events[1][:2] == (11, 2)

@@ -33,6 +33,9 @@ from sitl.environment import toward_to_from
 from sitl.process import measurement_to_record
 from sitl.simulation import Simulation
 from tools.metrics import cross_track_error, eq53_metrics, leg_metrics
+
+#: The controllers that are ArduPilot Rover's SITL (tools/ardupilot.py): tuned, and stock.
+ARDUPILOT_CONTROLLERS = ("ardupilot", "ardupilot-stock")
 from tools.scenario import ScenarioError, load_scenario
 
 #: Columns of the time-series CSV, one row per control period.
@@ -499,14 +502,29 @@ def build_parser():
     clock.add_argument("--realtime", action="store_true", help="processes: real time")
     clock.add_argument("--speedup", type=float, default=None,
                        help="processes: simulation N times faster than real time")
-    ap.add_argument("--controller", choices=CONTROLLERS, default=None,
-                    help="controller (default: the scenario's, normally 'paper')")
+    ap.add_argument("--controller", choices=CONTROLLERS + ARDUPILOT_CONTROLLERS, default=None,
+                    help="controller (default: the scenario's, normally 'paper'); 'ardupilot' "
+                         "and 'ardupilot-stock': ArduPilot Rover's SITL flies the yacht "
+                         "(tuned or stock parameters, docs/ardupilot.md)")
+    ap.add_argument("--ardupilot", default=None, metavar="PATH",
+                    help="the ardurover SITL binary for the ardupilot controllers (default "
+                         "$ARDUPILOT_SITL)")
+    ap.add_argument("--ardupilot-param", action="append", default=[], metavar="NAME=VALUE",
+                    help="ardupilot controllers: set an ArduPilot parameter on top of the "
+                         "controller's parameter files (repeatable)")
     ap.add_argument("--seed", type=int, default=None, help="master seed (default: scenario's)")
     ap.add_argument("--max-time", type=float, default=None, help="time limit, s")
     ap.add_argument("--json", default=None, help="write the summary JSON here (and the time "
                     "series as CSV next to it)")
     ap.add_argument("--quiet", action="store_true", help="no progress, no summary")
     return ap
+
+
+def _name_value(text):
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise ValueError(f"expected NAME=VALUE, got {text!r}")
+    return name.strip().upper(), float(value)
 
 
 def main(argv=None):
@@ -520,7 +538,24 @@ def main(argv=None):
     if args.json:
         csv_path = os.path.splitext(args.json)[0] + ".csv"
     show = not args.quiet and sys.stderr.isatty()
-    if args.in_process:
+    if args.controller in ARDUPILOT_CONTROLLERS:
+        from tools.ardupilot import ArduPilotNotFound, run_ardupilot
+        if args.in_process or args.realtime or args.speedup:
+            ap.exit(2, "error: the ardupilot controllers run lockstep through the two "
+                       "processes only\n")
+        try:
+            params = dict(_name_value(p) for p in args.ardupilot_param)
+        except ValueError as exc:
+            ap.exit(2, f"error: --ardupilot-param: {exc}\n")
+        try:
+            res = run_ardupilot(sc, args.controller, args.seed, args.json, args.ardupilot,
+                                progress=not args.quiet, max_time_s=args.max_time,
+                                params=params)
+        except ArduPilotNotFound as exc:
+            ap.exit(2, f"error: {exc}\n")
+        except (RuntimeError, OSError) as exc:
+            ap.exit(1, f"error: {exc}\n")
+    elif args.in_process:
         res = run_in_process(sc, args.controller, args.seed, csv_path, progress=show,
                              max_time_s=args.max_time)
     else:

@@ -21,7 +21,7 @@ import sys
 import time
 import traceback
 
-from tools.campaign.spec import build_scenario
+from tools.campaign.spec import ARDUPILOT_NAMES as ARDUPILOT_CONTROLLERS, build_scenario
 
 #: Per-leg figures copied from the summary's ``legs`` (row column ``leg<i>_<name>``).
 LEG_FIELDS = (("duration_s", "duration_s"), ("xte_rms_m", "xte_rms_m"),
@@ -104,6 +104,21 @@ def input_row(task):
     return row
 
 
+def _run_ardupilot(scenario, controller, seed, max_time, wall_timeout):
+    """One run of ArduPilot Rover's SITL (tools/ardupilot.py; ardurover from $ARDUPILOT_SITL),
+    its logs in a temporary directory removed afterwards."""
+    import shutil
+    import tempfile
+
+    from tools.ardupilot import run_ardupilot
+    workdir = tempfile.mkdtemp(prefix="campaign-ardupilot-")
+    try:
+        return run_ardupilot(scenario, controller, seed, max_time_s=max_time, workdir=workdir,
+                             wall_timeout_s=wall_timeout)
+    finally:
+        shutil.rmtree(workdir, ignore_errors=True)
+
+
 def execute(payload):
     """Sail one run (on a worker). ``payload`` = (input row, Scenario, controller, seed, max time,
     wall timeout, number of legs). Returns the whole row; never raises."""
@@ -112,8 +127,11 @@ def execute(payload):
     inputs, scenario, controller, seed, max_time, wall_timeout, n_legs = payload
     t0 = time.perf_counter()
     try:
-        summary = run_in_process(scenario, controller, seed, max_time_s=max_time,
-                                 wall_timeout_s=wall_timeout)
+        if controller in ARDUPILOT_CONTROLLERS:
+            summary = _run_ardupilot(scenario, controller, seed, max_time, wall_timeout)
+        else:
+            summary = run_in_process(scenario, controller, seed, max_time_s=max_time,
+                                     wall_timeout_s=wall_timeout)
         row = {**inputs, **summary_row(summary, n_legs)}
     except Exception as exc:   # noqa: BLE001  (a failed run is a result, never a crash)
         row = {**inputs, **error_fields(exc, time.perf_counter() - t0)}

@@ -19,8 +19,11 @@ import yaml
 
 from sitl.scenario import ScenarioError, load_scenario
 
-#: Controller names a campaign may list (those of ``autopilot.core.CONTROLLERS``).
-CONTROLLER_NAMES = ("paper", "baseline")
+#: Controller names a campaign may list: those of ``autopilot.core.CONTROLLERS``, and ArduPilot
+#: Rover's SITL with the tuned or the stock parameters (tools/ardupilot.py; needs ardurover).
+CONTROLLER_NAMES = ("paper", "baseline", "ardupilot", "ardupilot-stock")
+#: The controllers whose gains are ArduPilot's parameter files, not the project's gains.
+ARDUPILOT_NAMES = ("ardupilot", "ardupilot-stock")
 #: Start states: the scenario's own initial state, or one made from the run's wind.
 START_STATES = ("scenario", "head_to_wind", "port_tack", "starboard_tack")
 
@@ -278,6 +281,11 @@ def _check_params(_sc_info, controller, guidance, gains):
     from autopilot.guidance import GuidanceParams
 
     gp = GuidanceParams.from_dict(guidance)
+    if controller in ARDUPILOT_NAMES:
+        if gains:
+            raise ValueError("ArduPilot's gains are its parameter files (missions/ardupilot/), "
+                             "not campaign overrides")
+        return gp
     cls = PaperControllerParams if controller == "paper" else BaselineControllerParams
     cls.from_dict(gains)
     return gp
