@@ -353,3 +353,73 @@ def test_tacks_and_gybes_read_off_the_truth():
     events = count_board_changes(t, [d(h) for h in headings], [0.0] * len(t), [2] * len(t))
     assert [e[2] for e in events] == ["tack", "gybe"]
     assert events[0][:2] == (4, 2) and events[1][:2] == (11, 2)
+
+
+def test_campaign_spec_accepts_ardupilot_and_refuses_its_gain_overrides():
+    pytest.importorskip("pyarrow")
+    from tools.campaign import SpecError, expand, parse_spec
+    base = {"name": "ap", "scenarios": [SMALL_RECTANGLE], "seeds": [1, 2],
+            "controllers": ["paper", "ardupilot", "ardupilot-stock"]}
+    spec = parse_spec(base, path=SMALL_RECTANGLE)
+    assert [t.controller for t in expand(spec)].count("ardupilot") == 2
+    with pytest.raises(SpecError, match="ArduPilot"):
+        parse_spec({**base, "controllers": ["ardupilot"],
+                    "overrides": {"grid": {"gains.steer_rate_p": [1.0, 2.0]}}},
+                   path=SMALL_RECTANGLE)
+
+
+def test_campaign_runs_ardupilot(tmp_path):
+    """One campaign run of ArduPilot on the small rectangle: a completed row like any other."""
+    pytest.importorskip("pyarrow")
+    _ardurover()
+    from tools.campaign import parse_spec, read_table, run_campaign
+    spec = parse_spec({"name": "ap", "scenarios": [SMALL_RECTANGLE], "seeds": [1],
+                       "controllers": ["ardupilot"], "wall_timeout_s": 120},
+                      path=SMALL_RECTANGLE)
+    stats = run_campaign(spec, str(tmp_path / "c"), workers=1)
+    assert stats["ran"] == 1 and stats["errors"] == 0
+    rows = read_table(str(tmp_path / "c")).to_pylist()
+    assert rows[0]["controller"] == "ardupilot" and rows[0]["status"] == "completed"
+    assert rows[0]["n_waypoints_reached"] == 4 and rows[0]["leg3_tacks"] >= 1
+
+
+def test_scenario_document_round_trip(tmp_path):
+    """A scenario built in memory (a campaign's, with overrides) reaches the backend whole."""
+    import yaml
+
+    from tools.ardupilot import scenario_document
+    from tools.scenario import load_scenario
+    sc = load_scenario(SMALL_RECTANGLE, overrides={
+        "environment": {"wind": {"speed_mps": 6.0, "from_deg": 200.0, "gusts": False}},
+        "initial_state": {"north_m": 3, "east_m": 4, "heading_deg": 30, "heel_deg": 5,
+                          "surge_mps": 2, "sheet_deg": 40},
+        "simulation": {"seed": 7, "max_time_s": 123}})
+    path = tmp_path / "sc.yaml"
+    path.write_text(yaml.safe_dump(scenario_document(sc)))
+    back = load_scenario(str(path))
+    for field in ("home_lat_deg", "home_lon_deg", "waypoints", "environment", "sensors", "seed",
+                  "physics_dt_s", "control_rate_hz", "max_time_s", "initial_sheet_deg",
+                  "set_speed_mps", "acceptance_radius_m"):
+        assert getattr(back, field) == getattr(sc, field), field
+    assert back.initial_state == pytest.approx(sc.initial_state, abs=1e-12)
+
+
+def test_missing_binary_is_a_clear_error(tmp_path, monkeypatch):
+    from tools.ardupilot import ENV_VAR, ArduPilotNotFound, find_ardurover
+    monkeypatch.delenv(ENV_VAR, raising=False)
+    with pytest.raises(ArduPilotNotFound, match="--ardupilot PATH or set ARDUPILOT_SITL"):
+        find_ardurover()
+    with pytest.raises(ArduPilotNotFound, match="not an executable"):
+        find_ardurover(str(tmp_path / "nothing"))
+
+
+def test_run_cli_without_binary_says_what_to_do(tmp_path):
+    import subprocess
+    import sys
+    env = {k: v for k, v in os.environ.items() if k != "ARDUPILOT_SITL"}
+    p = subprocess.run([sys.executable, "-m", "tools.run", SMALL_RECTANGLE, "--controller",
+                        "ardupilot", "--json", str(tmp_path / "r.json")], capture_output=True,
+                       text=True, env=env, timeout=60,
+                       cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    assert p.returncode == 2
+    assert "--ardupilot PATH or set ARDUPILOT_SITL" in p.stderr

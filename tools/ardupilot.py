@@ -498,8 +498,12 @@ def run_ardupilot(scenario, controller="ardupilot", seed=None, json_path=None, a
         if conn is not None:
             conn.close()
     wall = sail_wall
-    with open(files["sitl_stats"], encoding="utf-8") as fh:
-        stats = json.load(fh)
+    try:
+        with open(files["sitl_stats"], encoding="utf-8") as fh:
+            stats = json.load(fh)
+    except (OSError, ValueError):
+        raise RuntimeError("the JSON backend wrote no statistics:\n"
+                           + backend.output()[-2000:]) from None
     release = stats.get("release_timestamp_s") or 0.0
 
     def sim_time(boot_s):

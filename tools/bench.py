@@ -13,6 +13,9 @@
   over a long lockstep run (default 4 simulated hours, ``--hours``) with gusts and waves on
   repeated legs, from the end of the warm-up to the end, target <= 5 MB; and the loop's timing
   at the start and at the end of the run (docs/faults.md).
+- ``ardupilot``: ``ardupilot_rtf``, ArduPilot Rover's SITL flying the yacht through the JSON
+  backend (lockstep, tuned parameters, the comparative crosswind leg), target >= 60; the
+  backend's own cost per frame (docs/ardupilot.md). Skipped without an ardurover binary.
 - ``campaign``: the envelope campaigns of ``tools.campaign`` on one small spec (the 300 m leg of
   ``missions/campaigns/short_leg.yaml``, 16 runs): ``campaign_runs_per_core_minute`` (all local
   workers), ``campaign_speedup`` from 1 worker to all (``campaign_workers``; close to linear only on
@@ -410,8 +413,59 @@ def bench_campaign(workers=None):
     return res
 
 
+def bench_ardupilot(max_time_s=600.0, frames=5000):
+    """ArduPilot Rover's SITL flying the yacht through the JSON backend (tools/ardupilot.py).
+
+    ``ardupilot_rtf``: simulation time / wall time of the sailing (from the release to the end,
+    arming excluded) on the comparative crosswind leg with the tuned parameters, its first
+    ``max_time_s`` s; target >= 60. ``ardupilot_cpu_s``: CPU seconds of ardurover, the backend
+    and this runner over the whole run; ``ardupilot_load_avg_before``: the machine's 1-minute
+    load average (the lockstep alternates three processes, so other load lowers the factor).
+    ``ardupilot_frame_us``: the backend's own cost of one 50 Hz frame without the sockets (the
+    plant's physics step included every 2.5 frames), and ``ardupilot_backend_rtf`` the factor that
+    cost alone would allow. Skipped (``ardupilot_skipped``) without an ardurover binary
+    (``$ARDUPILOT_SITL``).
+    """
+    import tempfile
+
+    from sitl.ardupilot_json import DEFAULT_PARM, JsonBackend, ServoMap, read_parm, servo_packet
+    from sitl.simulation import Simulation
+    from tools.ardupilot import ArduPilotNotFound, find_ardurover, run_ardupilot
+    from tools.scenario import load_scenario
+
+    sc = load_scenario(os.path.join(MISSIONS, "paper_comparative_crosswind.yaml"))
+
+    def make():
+        return Simulation(sc.initial_state, sc.home_lat_deg, sc.home_lon_deg, sc.environment,
+                          sc.sensors, sc.actuators, seed=1, physics_dt=sc.physics_dt_s)
+
+    backend = JsonBackend(make, ServoMap(read_parm(DEFAULT_PARM)), port=0)
+    packets = [servo_packet(k, (1500, 0, 0, 1400)) for k in range(1, frames + 1)]
+    t0 = time.perf_counter()
+    for p in packets:
+        backend.handle(p)
+    wall = time.perf_counter() - t0
+    res = {"ardupilot_frame_us": round(wall / frames * 1e6, 1),
+           "ardupilot_backend_rtf": round(backend.sim.time_s / wall, 1)}
+    backend.close()
+    try:
+        find_ardurover()
+    except ArduPilotNotFound as exc:
+        res["ardupilot_skipped"] = str(exc)
+        return res
+    res["ardupilot_load_avg_before"] = round(os.getloadavg()[0], 2)
+    with tempfile.TemporaryDirectory() as tmp:
+        run = run_ardupilot(sc, "ardupilot", max_time_s=max_time_s, workdir=tmp)
+    res["ardupilot_rtf"] = round(run["real_time_factor"], 1)
+    res["ardupilot_sim_s"] = round(run["sim_time_s"], 1)
+    res["ardupilot_wall_s"] = round(run["wall_time_s"], 2)
+    res["ardupilot_cpu_s"] = {k: (None if v is None else round(v, 2))
+                              for k, v in run["cpu_s"].items()}
+    return res
+
+
 FAMILIES = {"plant": bench_plant, "control": bench_control, "hil": bench_hil, "soak": bench_soak,
-            "campaign": bench_campaign}
+            "campaign": bench_campaign, "ardupilot": bench_ardupilot}
 
 
 def main(argv=None):
