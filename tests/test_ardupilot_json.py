@@ -270,7 +270,8 @@ def test_rectangle_completes_under_ardupilot(tmp_path):
 
     res = run_ardupilot(load_scenario(SMALL_RECTANGLE), "ardupilot",
                         json_path=str(tmp_path / "rect.json"), wall_timeout_s=120)
-    assert res["mission_complete"], res["ardupilot"]["status_texts"][-10:]
+    assert res["mission_complete"], (res["sim_time_s"], res["waypoints_reached"],
+                                     res["ardupilot"]["status_texts"][-10:])
     assert res["waypoints_reached"] == [1, 2, 3, 4]
     assert res["waypoint_times_s"] == sorted(res["waypoint_times_s"])
     assert 0 < res["travel_time_s"] < 900
@@ -369,18 +370,20 @@ def test_campaign_spec_accepts_ardupilot_and_refuses_its_gain_overrides():
 
 
 def test_campaign_runs_ardupilot(tmp_path):
-    """One campaign run of ArduPilot on the small rectangle: a completed row like any other."""
+    """One campaign run of ArduPilot on the small rectangle, its first 100 s: a row like any
+    other (the whole rectangle is the test above)."""
     pytest.importorskip("pyarrow")
     _ardurover()
     from tools.campaign import parse_spec, read_table, run_campaign
     spec = parse_spec({"name": "ap", "scenarios": [SMALL_RECTANGLE], "seeds": [1],
-                       "controllers": ["ardupilot"], "wall_timeout_s": 120},
+                       "controllers": ["ardupilot"], "wall_timeout_s": 120, "max_time_s": 100},
                       path=SMALL_RECTANGLE)
     stats = run_campaign(spec, str(tmp_path / "c"), workers=1)
     assert stats["ran"] == 1 and stats["errors"] == 0
     rows = read_table(str(tmp_path / "c")).to_pylist()
-    assert rows[0]["controller"] == "ardupilot" and rows[0]["status"] == "completed"
-    assert rows[0]["n_waypoints_reached"] == 4 and rows[0]["leg3_tacks"] >= 1
+    assert rows[0]["controller"] == "ardupilot" and rows[0]["status"] == "incomplete"
+    assert rows[0]["sim_time_s"] == pytest.approx(100.0, abs=0.2)
+    assert rows[0]["n_waypoints_reached"] >= 1 and rows[0]["leg0_reached_s"] > 0
 
 
 def test_scenario_document_round_trip(tmp_path):

@@ -33,10 +33,10 @@ from sitl.environment import toward_to_from
 from sitl.process import measurement_to_record
 from sitl.simulation import Simulation
 from tools.metrics import cross_track_error, eq53_metrics, leg_metrics
+from tools.scenario import ScenarioError, load_scenario
 
 #: The controllers that are ArduPilot Rover's SITL (tools/ardupilot.py): tuned, and stock.
-ARDUPILOT_CONTROLLERS = ("ardupilot", "ardupilot-stock")
-from tools.scenario import ScenarioError, load_scenario
+from tools.ardupilot import CONTROLLERS as ARDUPILOT_CONTROLLERS  # noqa: E402
 
 #: Columns of the time-series CSV, one row per control period.
 COLUMNS = ("t", "north", "east", "heel", "heading", "surge", "sway", "roll_rate", "yaw_rate",

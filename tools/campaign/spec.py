@@ -18,12 +18,13 @@ import os
 import yaml
 
 from sitl.scenario import ScenarioError, load_scenario
+from tools.ardupilot import CONTROLLERS as ARDUPILOT_CONTROLLERS
 
-#: Controller names a campaign may list: those of ``autopilot.core.CONTROLLERS``, and ArduPilot
-#: Rover's SITL with the tuned or the stock parameters (tools/ardupilot.py; needs ardurover).
-CONTROLLER_NAMES = ("paper", "baseline", "ardupilot", "ardupilot-stock")
-#: The controllers whose gains are ArduPilot's parameter files, not the project's gains.
-ARDUPILOT_NAMES = ("ardupilot", "ardupilot-stock")
+#: The controllers whose gains are ArduPilot's parameter files, not the project's gains:
+#: ArduPilot Rover's SITL with the tuned or the stock parameters (tools/ardupilot.py).
+ARDUPILOT_NAMES = ARDUPILOT_CONTROLLERS
+#: Controller names a campaign may list: those of ``autopilot.core.CONTROLLERS`` and ArduPilot's.
+CONTROLLER_NAMES = ("paper", "baseline") + ARDUPILOT_NAMES
 #: Start states: the scenario's own initial state, or one made from the run's wind.
 START_STATES = ("scenario", "head_to_wind", "port_tack", "starboard_tack")
 
