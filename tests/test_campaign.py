@@ -180,7 +180,7 @@ BAD_SPECS = [
     ({"gusts": ["yes"]}, "gusts[0]"),
     ({"seeds": []}, "seeds"),
     ({"seeds": [1.5]}, "seeds[0]"),
-    ({"controllers": ["ardupilot"]}, "controllers[0]"),
+    ({"controllers": ["px4"]}, "controllers[0]"),
     ({"scenarios": ["no_such_scenario.yaml"]}, "scenarios[0]"),
     ({"scenarios": []}, "scenarios"),
     ({"start_states": ["drifting"]}, "start_states[0]"),
