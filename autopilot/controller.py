@@ -86,6 +86,7 @@ from autopilot.fuzzy import ENVELOPE_LOWER, ENVELOPE_UPPER, FuzzyBasis, FuzzyBas
 from autopilot.guidance import (GuidanceParams, saturate_apparent_wind_angle,
                                 saturated_heading_error)
 from autopilot.types import ControlOutput, GuidanceOutput, NavState
+from navlib.filters import lowpass, lowpass_gain
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 DEFAULT_GAINS_FILE = PACKAGE_DIR / "gains.yaml"
@@ -655,7 +656,6 @@ class PaperController:
         if dt <= 0.0:
             dt = 1e-3
         cos = math.cos
-        exp = math.exp
 
         # Measurement conditioning (not in the paper). In a seaway the masthead swings with the
         # heel (+-8 deg at sea state 5 on this yacht), which moves the measured apparent wind by
@@ -668,17 +668,17 @@ class PaperController:
             self.awa_cos = cos(alpha_measured)
             self.awa_sin = math.sin(alpha_measured)
         else:
-            gain = 1.0 - exp(-dt / p.awa_filter_tau)
+            gain = lowpass_gain(dt, p.awa_filter_tau)
             self.awa_cos += gain * (cos(alpha_measured) - self.awa_cos)
             self.awa_sin += gain * (math.sin(alpha_measured) - self.awa_sin)
         if self.surge_filtered is None or p.surge_filter_tau <= 0.0:
             self.surge_filtered = u
         else:
-            self.surge_filtered += (1.0 - exp(-dt / p.surge_filter_tau)) * (u - self.surge_filtered)
+            self.surge_filtered = lowpass(self.surge_filtered, u, dt, p.surge_filter_tau)
         if self.yaw_rate_filtered is None or p.yaw_rate_filter_tau <= 0.0:
             self.yaw_rate_filtered = r
         else:
-            self.yaw_rate_filtered += (1.0 - exp(-dt / p.yaw_rate_filter_tau)) * (r - self.yaw_rate_filtered)
+            self.yaw_rate_filtered = lowpass(self.yaw_rate_filtered, r, dt, p.yaw_rate_filter_tau)
         surge_used = self.surge_filtered
         yaw_rate_used = self.yaw_rate_filtered
 
@@ -787,7 +787,7 @@ class PaperController:
             if first_step or p.gain_filter_tau <= 0.0:
                 self.nominal_gu, self.nominal_gr = g_u_now, g_r_now
             else:
-                k = 1.0 - exp(-dt / p.gain_filter_tau)
+                k = lowpass_gain(dt, p.gain_filter_tau)
                 self.nominal_gu += k * (g_u_now - self.nominal_gu)
                 self.nominal_gr += k * (g_r_now - self.nominal_gr)
         self.lambda_gu = self.gain_ratio_u / self.nominal_gu
@@ -918,8 +918,7 @@ class PaperController:
         if self._heel_filtered is None or p.heel_filter_tau <= 0.0:
             self._heel_filtered = heel
         else:
-            self._heel_filtered += (1.0 - math.exp(-dt / p.heel_filter_tau)) * (
-                heel - self._heel_filtered)
+            self._heel_filtered = lowpass(self._heel_filtered, heel, dt, p.heel_filter_tau)
         error = abs(self._heel_filtered) - self._heel_max
         self._heel_integral += p.heel_i * error * dt
         if self._heel_integral < 0.0:

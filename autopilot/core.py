@@ -304,12 +304,11 @@ class AutopilotCore:
         return ControlOutput(fs.rudder_rad, fs.sheet_rad, 0.0, {"safe": why})
 
     def _stale_reason(self, nav):
-        nc = self.navigation.config if hasattr(self.navigation, "config") else None
-        for name, age, attr in (("gps", nav.gps_age_s, "gps_timeout_s"),
-                                ("ahrs", nav.ahrs_age_s, "ahrs_timeout_s"),
-                                ("wind", nav.wind_age_s, "wind_timeout_s")):
-            limit = getattr(nc, attr, None) if nc is not None else None
-            if not math.isfinite(age) or (limit is not None and age > limit):
+        nc = self.navigation.config
+        for name, age, limit in (("gps", nav.gps_age_s, nc.gps_timeout_s),
+                                 ("ahrs", nav.ahrs_age_s, nc.ahrs_timeout_s),
+                                 ("wind", nav.wind_age_s, nc.wind_timeout_s)):
+            if not math.isfinite(age) or age > limit:
                 return name
         return "navigation"
 

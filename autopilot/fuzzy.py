@@ -181,26 +181,3 @@ class FuzzyBasis:
             total += w
             squares += w * w
         return math.sqrt(squares) / total
-
-
-def damping_function(theta_norm: float, xi: float) -> float:
-    """phi_i = 1 + ||xi_i(v)||_2 + ||theta_i(v)||_2 of Eq. (39) (xi is a scalar here).
-
-    Parameters
-    ----------
-    theta_norm : float
-        ||theta_i(v)||_2 from :meth:`FuzzyBasis.norm`.
-    xi : float
-        xi_u = v^2/4 + r^2 or xi_r = u^2/4 + v^2 of Eq. (39), see :func:`xi_surge`, :func:`xi_yaw`.
-    """
-    return 1.0 + abs(xi) + theta_norm
-
-
-def xi_surge(v: float, r: float) -> float:
-    """xi_u(v) = v^2/4 + r^2 of Eq. (39) (v in m/s, r in rad/s; mixed units as printed)."""
-    return 0.25 * v * v + r * r
-
-
-def xi_yaw(u: float, v: float) -> float:
-    """xi_r(v) = u^2/4 + v^2 of Eq. (39) (u, v in m/s)."""
-    return 0.25 * u * u + v * v

@@ -51,7 +51,7 @@ link's rates, ``rates=`` the defaults):
 
 | message | Hz | content |
 | --- | --- | --- |
-| ``GLOBAL_POSITION_INT`` | 4 | lat/lon from ``nav.north/east`` about ``home`` (:func:`autopilot.geodesy.ned_to_geodetic`), vx/vy = SOG along COG (cm/s), hdg (cdeg); alt 0 |
+| ``GLOBAL_POSITION_INT`` | 4 | lat/lon from ``nav.north/east`` about ``home`` (:func:`navlib.geodesy.ned_to_geodetic`), vx/vy = SOG along COG (cm/s), hdg (cdeg); alt 0 |
 | ``ATTITUDE`` | 4 | roll = heel, yaw = heading, roll and yaw rates; pitch 0 |
 | ``VFR_HUD`` | 2 | airspeed = surge u (speed through the water, the "speed appropriate for the vehicle"), groundspeed = SOG, heading, throttle = sheet in % of its range (0 sheeted in, 100 eased) |
 | ``SYS_STATUS`` | 1 | sensor bitmasks (see :data:`SENSOR_BITS`), failsafe shown as unhealthy; battery unknown |
@@ -102,7 +102,8 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Mapping, Optional, Sequence
 
-from autopilot.geodesy import ned_to_geodetic
+from navlib.angles import wrap_pi
+from navlib.geodesy import ned_to_geodetic
 from autopilot.modes import (
     AUTOPILOT_MODES, MANUAL_INPUT_MODES, MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
     MAV_MODE_FLAG_GUIDED_ENABLED, MAV_MODE_FLAG_MANUAL_INPUT_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED,
@@ -1153,8 +1154,6 @@ class GroundStationServer:
             self.mission_server.mission_current_message())
 
     def _cmd_do_change_speed(self, params: tuple, ctx: _Context) -> int:
-        if not callable(getattr(self.vehicle, "set_speed", None)):
-            raise _Refused(MAV_RESULT_UNSUPPORTED, "set_speed_unsupported")
         _integer_param(params[0], 0, 1)   # 0 airspeed, 1 ground speed: both mean boat speed
         speed = float(params[1])
         if math.isnan(speed):
@@ -1493,7 +1492,7 @@ class GroundStationServer:
         nav = self.vehicle.nav
         if nav is None or not _finite(nav.heel, nav.heading, nav.roll_rate, nav.yaw_rate):
             return None
-        yaw = math.atan2(math.sin(nav.heading), math.cos(nav.heading))
+        yaw = wrap_pi(nav.heading)
         return mavlink.MAVLink_attitude_message(
             time_boot_ms=self._time_boot_ms(), roll=nav.heel, pitch=0.0, yaw=yaw,
             rollspeed=nav.roll_rate, pitchspeed=0.0, yawspeed=nav.yaw_rate)
@@ -1565,7 +1564,7 @@ class GroundStationServer:
                 direction=_deg360(nav.true_wind_from), speed=nav.true_wind_speed, speed_z=0.0))
         if _finite(nav.apparent_wind_speed, nav.apparent_wind_angle):
             boot_ms = self._time_boot_ms()
-            angle = math.atan2(math.sin(nav.apparent_wind_angle), math.cos(nav.apparent_wind_angle))
+            angle = wrap_pi(nav.apparent_wind_angle)
             messages.append(mavlink.MAVLink_named_value_float_message(
                 boot_ms, b"AppWndSpd", nav.apparent_wind_speed))
             messages.append(mavlink.MAVLink_named_value_float_message(
@@ -1663,8 +1662,7 @@ def build_ground_station(vehicle, urls: Sequence[str], *, mission_store=None,
             parameter_store, system_id=system_id, component_id=config.component_id,
             broadcast=lambda message, exclude: server[0].broadcast(message, exclude),
             dialect=mavlink, logger=logger)
-        if callable(getattr(parameter_store, "on_change", None)):
-            parameter_store.on_change(lambda name, old, new: param_server.notify_changed(name))
+        parameter_store.on_change(lambda name, old, new: param_server.notify_changed(name))
     try:
         gcs = GroundStationServer(vehicle, links, mission_server, param_server, signing, rates,
                                   config=config, logger=logger)

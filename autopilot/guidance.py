@@ -36,6 +36,7 @@ from autopilot.path import PathTracker, Waypoint, as_waypoint, wrap_angle
 from autopilot.polar import SpeedPolar
 from autopilot.seamanship import Seamanship
 from autopilot.types import GuidanceOutput, NavState
+from navlib.filters import DirectionLowPass, lowpass
 
 __all__ = [
     "GuidanceParams", "CompositeILOS", "BaselineGuidance", "Waypoint", "PARAMETER_NAMES",
@@ -614,38 +615,6 @@ def schmitt_tack_side(cross_track_error: float, distance: float, previous: int) 
 # ---------------------------------------------------------------------------------------------
 # Signal conditioning
 # ---------------------------------------------------------------------------------------------
-class _DirectionFilter:
-    """First-order low-pass of a direction, on its unit vector (no wrap problem at +-pi).
-
-    Exact discretisation: x += (1 - exp(-dt/tau)) (x_in - x). Samples with a wind speed below the
-    threshold (or non-finite) are ignored, so the filter holds the last trusted direction.
-    """
-
-    def __init__(self, time_constant: float, min_speed: float) -> None:
-        self._tau = time_constant
-        self._min_speed = min_speed
-        self.reset()
-
-    def reset(self) -> None:
-        self.valid = False
-        self._c = 1.0
-        self._s = 0.0
-        self.direction = 0.0
-
-    def update(self, direction: float, speed: float, dt: float) -> None:
-        if not (math.isfinite(direction) and math.isfinite(speed)) or speed < self._min_speed:
-            return
-        c, s = math.cos(direction), math.sin(direction)
-        if not self.valid or self._tau <= 0.0:
-            self._c, self._s = c, s
-            self.valid = True
-        elif dt > 0.0:
-            gain = 1.0 - math.exp(-dt / self._tau)
-            self._c += gain * (c - self._c)
-            self._s += gain * (s - self._s)
-        self.direction = math.atan2(self._s, self._c)
-
-
 class _HeadingRateEstimator:
     """heading_ref_rate: filtered finite difference of the wrapped heading_ref.
 
@@ -673,7 +642,7 @@ class _HeadingRateEstimator:
             return self.rate
         raw = wrap_angle(heading_ref - previous) / dt
         if self._tau > 0.0:
-            rate = self.rate + (1.0 - math.exp(-dt / self._tau)) * (raw - self.rate)
+            rate = lowpass(self.rate, raw, dt, self._tau)
         else:
             rate = raw
         if rate > self._max:
@@ -696,8 +665,8 @@ class _GuidanceBase(ABC):
         p = self.params
         self._path: PathTracker | None = None
         self._set_speed = p.set_speed_default
-        self._wind_zone = _DirectionFilter(p.wind_zone_time_constant, p.min_wind_speed)
-        self._wind_heading = _DirectionFilter(p.wind_heading_time_constant, p.min_wind_speed)
+        self._wind_zone = DirectionLowPass(p.wind_zone_time_constant, p.min_wind_speed)
+        self._wind_heading = DirectionLowPass(p.wind_heading_time_constant, p.min_wind_speed)
         self._rate = _HeadingRateEstimator(p.heading_rate_time_constant, p.heading_rate_max)
         self.seamanship = Seamanship(p, polar)
         self._reset_dynamic_state()
@@ -807,8 +776,7 @@ class _GuidanceBase(ABC):
         if self._sideslip is None or p.sideslip_time_constant <= 0.0:
             self._sideslip = beta
         elif dt > 0.0:
-            self._sideslip += (1.0 - math.exp(-dt / p.sideslip_time_constant)) * (
-                beta - self._sideslip)
+            self._sideslip = lowpass(self._sideslip, beta, dt, p.sideslip_time_constant)
         beta = self._sideslip
         self._wind_zone.update(nav.true_wind_from, nav.true_wind_speed, dt)
         self._wind_heading.update(nav.true_wind_from, nav.true_wind_speed, dt)
@@ -856,7 +824,7 @@ class _GuidanceBase(ABC):
         if self._board_tws is None or tau <= 0.0:
             self._board_tws = tws
         else:
-            self._board_tws += (1.0 - math.exp(-dt / tau)) * (tws - self._board_tws)
+            self._board_tws = lowpass(self._board_tws, tws, dt, tau)
         return self._board_tws
 
     def _supervise(self, nav: NavState, heading_ref: float, speed: float,

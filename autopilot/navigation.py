@@ -8,7 +8,7 @@ never see the plant's true state.
 
 Summary of the estimator (details, equations and the failsafe rules in docs/navigation.md):
 
-* Position: the last GPS fix on the local tangent plane about home (``autopilot.geodesy``), dead
+* Position: the last GPS fix on the local tangent plane about home (``navlib.geodesy``), dead
   reckoned to the requested time with the last measured velocity over ground, over at most
   ``position_prediction_horizon_s``. GPS latency is compensated only when ``gps_latency_s`` is set.
 * Attitude: heel and heading from the AHRS, propagated to the requested time with the measured rates
@@ -29,17 +29,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from autopilot.geodesy import tangent_plane_scales, wrap_longitude_difference_deg
+from navlib.angles import wrap_pi as wrap_angle
+from navlib.filters import lowpass_gain
+from navlib.geodesy import tangent_plane_scales, wrap_longitude_deg
 from autopilot.types import NavState
 
-TWO_PI = 2.0 * math.pi
 SENSORS = ("gps", "ahrs", "wind")
-
-
-def wrap_angle(angle_rad: float) -> float:
-    """Wrap an angle to (-pi, pi], rad."""
-    wrapped = math.remainder(angle_rad, TWO_PI)
-    return math.pi if wrapped == -math.pi else wrapped
 
 
 @dataclass(frozen=True)
@@ -255,9 +250,9 @@ class NavigationEstimator:
         return self._home_lat_deg, self._home_lon_deg
 
     def _to_plane(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
-        # Same tangent plane as autopilot.geodesy.geodetic_to_ned, with the scales cached at home.
+        # Same tangent plane as navlib.geodesy.geodetic_to_ned, with the scales cached at home.
         north = math.radians(lat_deg - self._home_lat_deg) * self._north_scale
-        east = math.radians(wrap_longitude_difference_deg(lon_deg - self._home_lon_deg)) * self._east_scale
+        east = math.radians(wrap_longitude_deg(lon_deg - self._home_lon_deg)) * self._east_scale
         return north, east
 
     # ------------------------------------------------------------------ measurements
@@ -327,7 +322,7 @@ class NavigationEstimator:
             self._surge = surge
             self._sway_horizontal = sway_horizontal
         else:
-            gain = 1.0 - math.exp(-(fix_time - previous_time) / self._velocity_tau)
+            gain = lowpass_gain(fix_time - previous_time, self._velocity_tau)
             self._surge += gain * (surge - self._surge)
             self._sway_horizontal += gain * (sway_horizontal - self._sway_horizontal)
         self._gps_time = fix_time
@@ -441,7 +436,7 @@ class NavigationEstimator:
             self._true_wind_north = wind_north
             self._true_wind_east = wind_east
         else:
-            gain = 1.0 - math.exp(-(time_s - previous_time) / self._wind_tau)
+            gain = lowpass_gain(time_s - previous_time, self._wind_tau)
             self._true_wind_north += gain * (wind_north - self._true_wind_north)
             self._true_wind_east += gain * (wind_east - self._true_wind_east)
         self._true_wind_time = time_s

@@ -37,18 +37,18 @@ are logged as warnings.
 """
 from __future__ import annotations
 
-import contextlib
 import json
 import logging
 import math
 import os
 import re
 import struct
-import tempfile
 import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable, NamedTuple, Optional, Sequence
+
+from navlib.persistence import atomic_write_text, set_aside
 
 NAME_MAX_CHARS = 16
 """Longest parameter name: the width of MAVLink's ``param_id`` (char[16], no terminator at 16)."""
@@ -421,21 +421,7 @@ class ParameterStore:
         """Write the changed values atomically (temp file, fsync, replace, fsync directory)."""
         document = {"format": FILE_FORMAT, "version": FILE_VERSION, "values": self.changed()}
         text = json.dumps(document, indent=2, sort_keys=True, allow_nan=False) + "\n"
-        directory = self.path.parent
-        directory.mkdir(parents=True, exist_ok=True)
-        descriptor, temporary = tempfile.mkstemp(prefix=self.path.name + ".", suffix=".tmp",
-                                                 dir=directory)
-        try:
-            with os.fdopen(descriptor, "w", encoding="utf-8") as handle:
-                handle.write(text)
-                handle.flush()
-                os.fsync(handle.fileno())
-            os.replace(temporary, self.path)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(temporary)
-            raise
-        _fsync_directory(directory)
+        atomic_write_text(self.path, text)
 
     def _warn(self, text: str) -> None:
         self.load_warnings.append(text)
@@ -474,9 +460,8 @@ class ParameterStore:
             self._values[name] = checked
 
     def _set_aside(self, problem: str) -> None:
-        corrupt = self.path.with_name(self.path.name + ".corrupt")
         try:
-            os.replace(self.path, corrupt)
+            corrupt = set_aside(self.path)
         except OSError as exc:
             self._warn(f"parameter file {self.path} is corrupt ({problem}) and cannot be moved "
                        f"aside ({exc}); using defaults")
@@ -484,18 +469,6 @@ class ParameterStore:
         self._warn(f"parameter file {self.path} is corrupt ({problem}); kept as {corrupt}, "
                    "using defaults")
 
-
-def _fsync_directory(directory: Path) -> None:
-    """Make a rename in ``directory`` durable (POSIX; a no-op where directories cannot be opened)."""
-    try:
-        descriptor = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        with contextlib.suppress(OSError):
-            os.fsync(descriptor)
-    finally:
-        os.close(descriptor)
 
 
 # ---------------------------------------------------------------------------------------------

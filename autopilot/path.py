@@ -19,30 +19,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-_TWO_PI = 2.0 * math.pi
+from navlib.angles import wrap_pi as wrap_angle
 
 #: Legs shorter than this are degenerate (two coincident waypoints): they have no direction of
 #: their own and are passed as soon as they become active. m. A numerical guard, not a tunable.
 DEGENERATE_LEG_LENGTH_M = 1e-6
-
-
-def wrap_angle(angle: float) -> float:
-    """Wrap an angle to (-pi, pi].
-
-    Parameters
-    ----------
-    angle : float
-        Angle, rad (any finite value).
-
-    Returns
-    -------
-    float
-        The same direction in (-pi, pi], rad.
-    """
-    wrapped = math.remainder(angle, _TWO_PI)   # in [-pi, pi]
-    if wrapped <= -math.pi:
-        wrapped += _TWO_PI
-    return wrapped
 
 
 @dataclass(frozen=True)

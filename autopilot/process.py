@@ -33,7 +33,6 @@ import sys
 import time
 
 from autopilot.core import CONTROLLERS, AutopilotCore, CoreConfig
-from autopilot.geodesy import geodetic_to_ned
 from autopilot.mission_plan import LOITER, RTL, SPEED, WAYPOINT, PlanItem
 from autopilot.modes import Mode
 from autopilot.parameters import ParameterStore
@@ -41,6 +40,8 @@ from autopilot.tunables import core_configuration, parameter_definitions
 from mavlink_bridge import links as mlinks
 from mavlink_bridge import vehicle_link as vl
 from mavlink_bridge.mission import MissionStore
+from navlib.geodesy import geodetic_to_ned
+from navlib.persistence import atomic_write_text
 
 #: Real time: heartbeats, ground-station traffic and link checks are not started when the next
 #: control step is due within this, s, so that they never delay it (jitter).
@@ -303,12 +304,8 @@ class AutopilotProcess:
             self._save_state()
 
     def _save_state(self):
-        tmp = self._state_path + ".tmp"
-        with open(tmp, "w", encoding="utf-8") as fh:
-            json.dump({"mode": int(self.core.mode), "armed": bool(self.core.armed)}, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, self._state_path)
+        atomic_write_text(self._state_path, json.dumps({"mode": int(self.core.mode),
+                                                        "armed": bool(self.core.armed)}))
 
     def _load_mission(self, initial=False):
         items = self.mission_store.items
@@ -379,7 +376,7 @@ class AutopilotProcess:
             return {k: (False, False) for k in ("gps", "ahrs", "anemometer", "vehicle link")}
         return {"gps": h(nav.gps_age_s, vl.GPS_STALE_S), "ahrs": h(nav.ahrs_age_s, vl.ATTITUDE_STALE_S),
                 "anemometer": h(nav.wind_age_s, vl.WIND_STALE_S),
-                "vehicle link": (self.vehicle.has_peer if hasattr(self.vehicle, "has_peer") else True,
+                "vehicle link": (self.vehicle.has_peer,
                                  self.vehicle_lost is None)}
 
     def request_mode(self, mode):

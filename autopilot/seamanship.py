@@ -43,6 +43,7 @@ from __future__ import annotations
 import math
 
 from autopilot.polar import SpeedPolar
+from navlib.angles import wrap_pi
 
 SAILING, IRONS, BUILDING = "sailing", "irons", "building"
 
@@ -54,9 +55,6 @@ _BEAR_AWAY_EASE = 0.5                   # fraction of the attack angle eased the
 _BUILD_FREE = math.radians(15.0)        # building speed this far off the boards
 _FALLING_OFF = math.radians(10.0)       # bow this much further off over IRONS_TIME: not irons
 
-
-def _wrap(angle: float) -> float:
-    return math.remainder(angle, 2.0 * math.pi)
 
 
 class Seamanship:
@@ -163,10 +161,10 @@ class Seamanship:
             changed = self.state != SAILING
             self.reset()
             return heading_ref, 0.0, changed
-        off = _wrap(heading - wind_from)          # > 0: bow clockwise of the wind
+        off = wrap_pi(heading - wind_from)          # > 0: bow clockwise of the wind
         in_cone = abs(off) < p.no_go_angle
         slow = speed < self.irons_speed(true_wind_speed)
-        stalled = (abs(_wrap(heading_ref - heading)) > _STALL_HEADING_ERROR
+        stalled = (abs(wrap_pi(heading_ref - heading)) > _STALL_HEADING_ERROR
                    and abs(yaw_rate) < _STALL_YAW_RATE)
         # The tack being watched: complete once the bow is across the wind on the new side.
         if self._tack is not None:
@@ -229,20 +227,20 @@ class Seamanship:
             # reach the boat crossed a 40 m corridor before it had the way to tack. The sheet
             # comes in once the bow is out of the cone (later, the boat lost the way it had).
             angle = self.upwind_board_angle(true_wind_speed) + _BUILD_FREE
-            heading_ref = _wrap(wind_from + self.side * angle)
+            heading_ref = wrap_pi(wind_from + self.side * angle)
         if self.state in (SAILING, BUILDING):
             # Bearing away slowly (after a tack, at a start, building): with the bow near the
             # wind, the boat under the tack speed and the heading asked for further off the wind,
             # half the sail's attack goes, so its weather helm does not hold the bow up against
             # the rudder.
             ease = 0.0
-            ref_off = _wrap(heading_ref - wind_from)
+            ref_off = wrap_pi(heading_ref - wind_from)
             if (speed < self.tack_speed(true_wind_speed)
                     and abs(off) < p.no_go_angle + _FALL_OFF_MARGIN
                     and ref_off * off > 0.0 and abs(ref_off) > abs(off) + _BEAR_AWAY_ERROR):
                 ease = _BEAR_AWAY_EASE
             return heading_ref, ease, changed
-        heading_out = _wrap(wind_from + self.side * (p.no_go_angle + p.irons_bear_away))
+        heading_out = wrap_pi(wind_from + self.side * (p.no_go_angle + p.irons_bear_away))
         ease = 1.0 if self.state == IRONS else 0.0
         return heading_out, ease, changed
 

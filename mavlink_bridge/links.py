@@ -179,11 +179,6 @@ class LinkAddress:
             return f"{self.device},{self.baud}"
         return f"{self.kind}:{self.host}:{self.port}"
 
-    @property
-    def is_datagram(self) -> bool:
-        """True for UDP, where each datagram holds whole MAVLink frames."""
-        return self.kind in ("udpin", "udpout")
-
 
 def _accepted() -> str:
     return "accepted forms: " + ", ".join(ACCEPTED_FORMS)

@@ -26,15 +26,15 @@ MAVLink's ``common.xml``.
 """
 from __future__ import annotations
 
-import contextlib
 import json
 import logging
 import math
 import os
-import tempfile
 import threading
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Iterable, Optional, Sequence
+
+from navlib.persistence import atomic_write_text, set_aside
 
 # ---------------------------------------------------------------------------------------------
 # MAVLink numbers (common.xml).
@@ -580,21 +580,7 @@ class MissionStore:
         if self.path is None:
             return
         text = json.dumps(self._document(items, current, home), indent=1, allow_nan=False)
-        directory = os.path.dirname(os.path.abspath(self.path))
-        os.makedirs(directory, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=os.path.basename(self.path) + ".", suffix=".tmp",
-                                   dir=directory)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(text + "\n")
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, self.path)
-        except BaseException:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
-            raise
-        _fsync_directory(directory)
+        atomic_write_text(self.path, text + "\n")
 
     def _load(self) -> None:
         try:
@@ -609,7 +595,7 @@ class MissionStore:
             self.load_error = f"{self.path}: unreadable mission file ({exc}); kept as {corrupt}"
             self._log.error("%s; starting with an empty mission", self.load_error)
             try:
-                os.replace(self.path, corrupt)
+                set_aside(self.path)
             except OSError as rename_error:
                 self._log.error("%s: cannot keep the bad file as %s: %s", self.path, corrupt,
                                 rename_error)
@@ -643,16 +629,3 @@ class MissionStore:
             home = HomePosition(int(home["latitude_e7"]), int(home["longitude_e7"]),
                                 float(home["altitude_m"]))  # ValueError if out of range
         return items, current, home
-
-
-def _fsync_directory(directory: str) -> None:
-    """Make a rename durable (POSIX); a no-op where directories cannot be opened."""
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        with contextlib.suppress(OSError):
-            os.fsync(fd)
-    finally:
-        os.close(fd)

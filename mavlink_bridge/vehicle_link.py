@@ -33,6 +33,8 @@ import operator
 from dataclasses import dataclass
 from typing import Callable, Union
 
+from navlib.angles import wrap_pi
+
 from .dialect import sailboat as mavlink
 
 # ---------------------------------------------------------------------------------------------
@@ -199,22 +201,8 @@ def _time(record: object, name: str = "time_s") -> float:
 
 
 def wrap_angle(angle_rad: float) -> float:
-    """Wrap an angle to (-pi, pi], rad, snapping values within ``ANGLE_SNAP_RAD`` of +-pi to +pi.
-
-    Parameters
-    ----------
-    angle_rad : float
-        Any finite angle, rad.
-
-    Returns
-    -------
-    float
-        The equivalent angle in (-pi, pi], rad.
-    """
-    wrapped = math.remainder(angle_rad, 2.0 * math.pi)
-    if wrapped > math.pi - ANGLE_SNAP_RAD or wrapped <= -math.pi + ANGLE_SNAP_RAD:
-        return math.pi
-    return wrapped
+    """Wrap an angle to (-pi, pi], rad, snapping values within ``ANGLE_SNAP_RAD`` of +-pi to +pi."""
+    return wrap_pi(angle_rad, ANGLE_SNAP_RAD)
 
 
 def _ticks(time_s: float, ticks_per_second: float) -> int:

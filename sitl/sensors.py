@@ -59,7 +59,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from sitl.geo import metres_per_degree, wrap_longitude_deg
+from navlib.angles import wrap_pi as wrap_to_pi
+from navlib.geodesy import metres_per_degree, wrap_longitude_deg
 from sitl.types import EnvSample
 
 SENSOR_NAMES = ("gps", "ahrs", "anemometer")  # keys of the config dict, order of ties in poll()
@@ -67,13 +68,6 @@ TIME_TOLERANCE_S = 1e-9     # s: a grid instant or release time within 1 ns of t
 NOISE_BLOCK_SAMPLES = 1024  # samples' worth of standard normals drawn from numpy at once
 SENSOR_STREAM_KEY = 0x53454E53  # spawn_key tag ("SENS") separating the sensors' streams from
 #                                 other consumers of the same integer seed (see _sensor_streams)
-TWO_PI = 2.0 * math.pi
-
-
-def wrap_to_pi(angle: float) -> float:
-    """Wrap an angle to (-pi, pi], rad."""
-    wrapped = math.remainder(angle, TWO_PI)  # in [-pi, pi]
-    return math.pi if wrapped <= -math.pi else wrapped
 
 
 # --------------------------------------------------------------------------------------------
@@ -90,7 +84,7 @@ class GpsMeasurement:
     time_s : float
         Sample instant (simulation time the fix describes), s.
     lat_deg, lon_deg : float
-        WGS-84 latitude and longitude, deg (``sitl.geo.ned_to_geodetic`` of the noisy position).
+        WGS-84 latitude and longitude, deg (``navlib.geodesy.ned_to_geodetic`` of the noisy position).
     sog_mps : float
         Speed over ground, m/s (magnitude of the noisy velocity).
     cog_rad : float
@@ -417,7 +411,7 @@ class _GpsChannel(_Channel):
         course = math.atan2(vel_east, vel_north)
         if course <= -math.pi:  # atan2 returns -pi for (-0.0, negative)
             course = math.pi
-        # sitl.geo.ned_to_geodetic, inlined with the home radii precomputed (same expressions).
+        # navlib.geodesy.ned_to_geodetic, inlined with the home radii precomputed (same expressions).
         return GpsMeasurement(sample_time,
                               self.home_lat_deg + north / self.north_m_per_deg,
                               wrap_longitude_deg(self.home_lon_deg + east / self.east_m_per_deg),

@@ -42,11 +42,6 @@ the slope it has there. For the X&J hull (v_end = 6 m/s) the extrapolated cubic 
 against a cubic turning over at speeds the yacht never reaches."""
 
 
-def _wrap_pi(angle: float) -> float:
-    """Wrap an angle to [-pi, pi], rad."""
-    return math.remainder(angle, 2.0 * math.pi)
-
-
 class FoilTable:
     """Full-circle lift and drag coefficients of a sail, rudder or keel.
 

@@ -24,7 +24,7 @@ from autopilot import gcs as gcs_mod
 from autopilot.gcs import (
     GroundStationConfig, GroundStationServer, SigningKey, build_ground_station,
     key_from_passphrase, load_signing_key, split_statustext)
-from autopilot.geodesy import ned_to_geodetic
+from navlib.geodesy import ned_to_geodetic
 from autopilot.modes import SUPPORTED_MODES, Mode, decode_set_mode
 from autopilot.parameters import ParamDef, ParameterStore
 from autopilot.types import ControlOutput, GuidanceOutput, NavState
@@ -454,18 +454,6 @@ def test_do_set_mission_current_broadcasts_mission_current(harness_factory):
     assert kinds[:2] == ["COMMAND_ACK", "MISSION_CURRENT"]
     assert client.of("MISSION_CURRENT")[0].seq == 1 and client.of("MISSION_CURRENT")[0].total == 3
     assert h.store.current == 1
-
-
-def test_change_speed_unsupported_without_set_speed(harness_factory):
-    @dataclass
-    class NoSpeedVehicle(FakeVehicle):
-        set_speed = None
-
-    h = harness_factory(vehicle=NoSpeedVehicle())
-    client = h.connect()
-    client.command(178, 1, 2.0)
-    h.pump()
-    assert client.acks(178)[-1].result == mavlink.MAV_RESULT_UNSUPPORTED
 
 
 def test_request_message_autopilot_version_home_and_telemetry(harness_factory):

@@ -1,4 +1,4 @@
-"""Tests of autopilot.geodesy and autopilot.navigation (issue 3, "Navigation state").
+"""Tests of navlib.geodesy and autopilot.navigation (issue 3, "Navigation state").
 
 The synthetic boat builds every measurement analytically from a known true state with the model's
 own forward equations (Xiao & Jouffroy eqs. 7-8 for the GPS velocity, eqs. 17-20 for the apparent
@@ -11,14 +11,15 @@ import math
 
 import pytest
 
-from autopilot.geodesy import (
+from navlib.geodesy import (
     WGS84_ECCENTRICITY_SQ,
     WGS84_SEMI_MAJOR_AXIS_M,
     geodetic_to_ned,
     ned_to_geodetic,
     principal_radii,
 )
-from autopilot.navigation import NavigationConfig, NavigationEstimator, wrap_angle
+from autopilot.navigation import NavigationConfig, NavigationEstimator
+from navlib.angles import wrap_pi as wrap_angle
 from autopilot.types import NavState
 
 HOME_LAT = 47.3769

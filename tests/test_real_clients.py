@@ -366,7 +366,7 @@ def _short_plan(path):
     """The rectangle's first leg and a shortened second one, as a QGroundControl ``.plan``:
     DO_CHANGE_SPEED 4 m/s, W1 (0, 0), W2 (0, 600), W3 (300, 600) m north, east of home;
     the mission items (seq 0 = the speed item)."""
-    from sitl.geo import ned_to_geodetic
+    from navlib.geodesy import ned_to_geodetic
     from tools.mission import load_mission_file
     from tools.plan import plan_document, write_plan
     from mavlink_bridge.mission import HomePosition
@@ -503,7 +503,7 @@ def test_mavsdk_mission_raw_upload_progress_telemetry(processes, tmp_path):
     """MAVSDK: discovery, MissionRaw upload of a QGroundControl plan, download equal to the
     upload, REAL32 parameters as floats, arm, start, progress to the end, position, heading."""
     pytest.importorskip("mavsdk", reason="mavsdk (4.x, the native binding) is not installed")
-    from autopilot.geodesy import geodetic_to_ned
+    from navlib.geodesy import geodetic_to_ned
     from tools.hil import free_udp_port
 
     port = free_udp_port()

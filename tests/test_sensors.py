@@ -1,4 +1,4 @@
-"""Tests of sitl.geo (NED <-> WGS-84) and sitl.sensors (GPS, AHRS, anemometer)."""
+"""Tests of navlib.geodesy (NED <-> WGS-84) and sitl.sensors (GPS, AHRS, anemometer)."""
 from __future__ import annotations
 
 import math
@@ -9,10 +9,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from sitl.geo import (WGS84_ECCENTRICITY_SQ, WGS84_SEMI_MAJOR_AXIS_M, metres_per_degree,
-                      ned_to_geodetic, wgs84_radii)
-from sitl.sensors import (AhrsMeasurement, AnemometerMeasurement, GpsMeasurement, SensorSuite,
-                          wrap_to_pi)
+from navlib.angles import wrap_pi as wrap_to_pi
+from navlib.geodesy import (WGS84_ECCENTRICITY_SQ, WGS84_SEMI_MAJOR_AXIS_M, metres_per_degree,
+                            ned_to_geodetic, principal_radii as wgs84_radii)
+from sitl.sensors import AhrsMeasurement, AnemometerMeasurement, GpsMeasurement, SensorSuite
 from sitl.types import EnvSample
 
 DEG = math.pi / 180.0

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from sitl.geo import ned_to_geodetic
+from navlib.geodesy import ned_to_geodetic
 from sitl.scenario import Scenario, ScenarioError, load_scenario  # noqa: F401  (re-exported)
 from tools.waypoints import (MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_NAV_WAYPOINT,
                              MAV_FRAME_GLOBAL_RELATIVE_ALT, WaypointItem, write_waypoints)

@@ -1,0 +1,19 @@
+"""Angle wrapping. Pure scalar ``math``."""
+from __future__ import annotations
+
+import math
+
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_pi(angle: float, snap: float = 0.0) -> float:
+    """The same direction in (-pi, pi], rad.
+
+    ``snap`` (rad, >= 0): values within it of +-pi come back as +pi (a wire format whose float32
+    rounding can land just past either end uses it). ``math.remainder`` is exact, so a wrapped
+    angle keeps every bit of its offset from the nearest multiple of 2 pi.
+    """
+    wrapped = math.remainder(angle, TWO_PI)   # in [-pi, pi]
+    if wrapped > math.pi - snap or wrapped <= -math.pi + snap:
+        return math.pi
+    return wrapped
