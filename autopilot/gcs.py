@@ -26,7 +26,7 @@ on; an unknown command gets ``MAV_RESULT_UNSUPPORTED``):
 | --- | --- | --- | --- |
 | ``NAV_LOITER_UNLIM`` | 17 | p5/p6 must be 0 or NaN (loiter where the boat is) | the vehicle's ``request_mode(LOITER)`` |
 | ``NAV_RETURN_TO_LAUNCH`` | 20 | - | ``request_mode(RTL)`` |
-| ``DO_SET_MODE`` | 176 | p1 base mode, p2 custom mode, p3 sub-mode (:func:`autopilot.modes.decode_set_mode`) | DENIED if it decodes to no supported mode, else ``request_mode`` |
+| ``DO_SET_MODE`` | 176 | p1 base mode, p2 custom mode, p3 sub-mode (:func:`mavlink_bridge.modes.decode_set_mode`) | DENIED if it decodes to no supported mode, else ``request_mode`` |
 | ``DO_CHANGE_SPEED`` | 178 | p1 type 0/1, p2 speed m/s (-1 no change, -2 default) | ``set_speed`` if the vehicle has it, else UNSUPPORTED |
 | ``DO_SET_MISSION_CURRENT`` | 224 | p1 seq (-1 = no change) | DENIED outside the mission; ``set_mission_current``: ACCEPTED + ``MISSION_CURRENT`` or FAILED |
 | ``MISSION_START`` | 300 | p1 first, p2 last item (0 = to the end) | DENIED outside the mission, else ``start_mission`` |
@@ -104,46 +104,28 @@ from typing import Callable, Mapping, Optional, Sequence
 
 from navlib.angles import wrap_pi
 from navlib.geodesy import ned_to_geodetic
-from autopilot.modes import (
-    AUTOPILOT_MODES, MANUAL_INPUT_MODES, MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-    MAV_MODE_FLAG_GUIDED_ENABLED, MAV_MODE_FLAG_MANUAL_INPUT_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED,
-    Mode, decode_set_mode)
+from autopilot.modes import AUTOPILOT_MODES, MANUAL_INPUT_MODES, SUPPORTED_MODES, Mode
 from autopilot.vehicle_state import (
     SENSOR_AHRS, SENSOR_ANEMOMETER, SENSOR_GPS, SENSOR_VEHICLE_LINK)
 from mavlink_bridge import links as mlinks
 from mavlink_bridge.dialect import sailboat as mavlink
 from mavlink_bridge.vehicle_link import DEFAULT_CONFIG as _VEHICLE_LINK_DEFAULTS
+from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
+    MAV_TYPE_SURFACE_BOAT, MAV_TYPE_GCS, MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_RESULT_ACCEPTED,
+    MAV_RESULT_TEMPORARILY_REJECTED, MAV_RESULT_DENIED, MAV_RESULT_UNSUPPORTED,
+    MAV_RESULT_FAILED, MAV_SEVERITY_CRITICAL, MAV_SEVERITY_WARNING, MAV_SEVERITY_INFO,
+    MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_DO_SET_MODE,
+    MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_DO_SET_MISSION_CURRENT, MAV_CMD_MISSION_START,
+    MAV_CMD_COMPONENT_ARM_DISARM, MAV_CMD_GET_HOME_POSITION, MAV_CMD_GET_MESSAGE_INTERVAL,
+    MAV_CMD_SET_MESSAGE_INTERVAL, MAV_CMD_REQUEST_MESSAGE,
+    MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, MAVLINK_IFLAG_SIGNED,
+    MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_GUIDED_ENABLED,
+    MAV_MODE_FLAG_MANUAL_INPUT_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED)
+from mavlink_bridge.modes import decode_set_mode as _decode_mode_request
 
-# ---------------------------------------------------------------------------------------------
-# MAVLink numbers (common.xml / ardupilotmega.xml, through the generated dialect)
-# ---------------------------------------------------------------------------------------------
-MAV_TYPE_SURFACE_BOAT = mavlink.MAV_TYPE_SURFACE_BOAT            # 11
-MAV_TYPE_GCS = mavlink.MAV_TYPE_GCS                              # 6
-MAV_AUTOPILOT_ARDUPILOTMEGA = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA  # 3
 
-MAV_RESULT_ACCEPTED = mavlink.MAV_RESULT_ACCEPTED                        # 0
-MAV_RESULT_TEMPORARILY_REJECTED = mavlink.MAV_RESULT_TEMPORARILY_REJECTED  # 1
-MAV_RESULT_DENIED = mavlink.MAV_RESULT_DENIED                            # 2
-MAV_RESULT_UNSUPPORTED = mavlink.MAV_RESULT_UNSUPPORTED                  # 3
-MAV_RESULT_FAILED = mavlink.MAV_RESULT_FAILED                            # 4
-_MAV_RESULT_MAX = 9   # highest MAV_RESULT value defined by common.xml (UNSUPPORTED_MAV_FRAME)
+_MAV_RESULT_MAX = mavlink.MAV_RESULT_ENUM_END - 1   # the highest MAV_RESULT value
 
-MAV_SEVERITY_CRITICAL = mavlink.MAV_SEVERITY_CRITICAL   # 2
-MAV_SEVERITY_WARNING = mavlink.MAV_SEVERITY_WARNING     # 4
-MAV_SEVERITY_INFO = mavlink.MAV_SEVERITY_INFO           # 6
-
-MAV_CMD_NAV_LOITER_UNLIM = mavlink.MAV_CMD_NAV_LOITER_UNLIM                  # 17
-MAV_CMD_NAV_RETURN_TO_LAUNCH = mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH          # 20
-MAV_CMD_DO_SET_MODE = mavlink.MAV_CMD_DO_SET_MODE                            # 176
-MAV_CMD_DO_CHANGE_SPEED = mavlink.MAV_CMD_DO_CHANGE_SPEED                    # 178
-MAV_CMD_DO_SET_MISSION_CURRENT = mavlink.MAV_CMD_DO_SET_MISSION_CURRENT      # 224
-MAV_CMD_MISSION_START = mavlink.MAV_CMD_MISSION_START                        # 300
-MAV_CMD_COMPONENT_ARM_DISARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM          # 400
-MAV_CMD_GET_HOME_POSITION = mavlink.MAV_CMD_GET_HOME_POSITION                # 410
-MAV_CMD_GET_MESSAGE_INTERVAL = mavlink.MAV_CMD_GET_MESSAGE_INTERVAL          # 510
-MAV_CMD_SET_MESSAGE_INTERVAL = mavlink.MAV_CMD_SET_MESSAGE_INTERVAL          # 511
-MAV_CMD_REQUEST_MESSAGE = mavlink.MAV_CMD_REQUEST_MESSAGE                    # 512
-MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES = mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES  # 520
 
 ARM_FORCE_MAGIC = 21196.0
 """``COMPONENT_ARM_DISARM`` param2 that forces arming/disarming (common.xml)."""
@@ -164,13 +146,18 @@ MSG_WIND_COV = mavlink.MAVLINK_MSG_ID_WIND_COV
 MSG_HOME_POSITION = mavlink.MAVLINK_MSG_ID_HOME_POSITION
 MSG_MESSAGE_INTERVAL = mavlink.MAVLINK_MSG_ID_MESSAGE_INTERVAL
 
-MAVLINK_IFLAG_SIGNED = mavlink.MAVLINK_IFLAG_SIGNED
 SIGNATURE_BLOCK_LEN = mavlink.MAVLINK_SIGNATURE_BLOCK_LEN   # 13: link id, 6-byte time, 6-byte hash
 
 INT16_MAX = 32767
 UINT16_MAX = 65535
 INT32_MAX = 2**31 - 1
 MESSAGE_ID_MAX = 2**24 - 1   # MAVLink 2 message ids are 24-bit
+
+
+def decode_set_mode(base_mode, custom_mode, custom_sub_mode=0) -> Optional[Mode]:
+    """A mode request decoded into one of the vehicle's supported modes, or None."""
+    number = _decode_mode_request(base_mode, custom_mode, custom_sub_mode, SUPPORTED_MODES)
+    return None if number is None else Mode(number)
 
 # ---------------------------------------------------------------------------------------------
 # Telemetry streams

@@ -42,6 +42,9 @@ from mavlink_bridge import vehicle_link as vl
 from mavlink_bridge.mission import MissionStore
 from navlib.geodesy import geodetic_to_ned
 from navlib.persistence import atomic_write_text
+from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
+    MAV_TYPE_SURFACE_BOAT, MAV_AUTOPILOT_GENERIC, MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED,
+    MAV_RESULT_FAILED, MAV_RESULT_TEMPORARILY_REJECTED)
 
 #: Real time: heartbeats, ground-station traffic and link checks are not started when the next
 #: control step is due within this, s, so that they never delay it (jitter).
@@ -51,8 +54,6 @@ SIM_CLOCK_LOSS_S = 1.0
 #: A time stamp this far behind the last one means the boat's time base restarted, s.
 TIME_RESET_S = 1.0
 #: HEARTBEAT identity on the vehicle link (docs/vehicle-link.md section 2).
-MAV_TYPE_SURFACE_BOAT = 11
-MAV_AUTOPILOT_GENERIC = 0
 
 # MAV_CMD numbers of the mission items the core sails.
 _CMD_WAYPOINT, _CMD_LOITER_UNLIM, _CMD_RTL, _CMD_CHANGE_SPEED = 16, 17, 20, 178
@@ -381,29 +382,29 @@ class AutopilotProcess:
 
     def request_mode(self, mode):
         if not self.core.set_mode(mode):
-            return 4  # MAV_RESULT_FAILED? DENIED is 2; unsupported mode: ArduPilot answers FAILED
+            return MAV_RESULT_FAILED  # an unsupported mode: ArduPilot answers FAILED
         self._save_state()
         self.say(f"mode {Mode(self.core.mode).name}")
-        return 0
+        return MAV_RESULT_ACCEPTED
 
     def request_arm(self, arm, force=False):
         if arm and self.home is None and not force:
-            return 1  # TEMPORARILY_REJECTED until home (first GPS fix) is known
+            return MAV_RESULT_TEMPORARILY_REJECTED  # until home (first GPS fix) is known
         self.core.armed = bool(arm)
         self._save_state()
         self.say("armed" if arm else "disarmed")
-        return 0
+        return MAV_RESULT_ACCEPTED
 
     def start_mission(self, first=0, last=0):
         if not self.mission_store.items:
-            return 2  # DENIED: no mission
+            return MAV_RESULT_DENIED  # no mission
         if first:
             self.set_mission_current(first)
         self.core.armed = True
         self.core.set_mode(Mode.AUTO)
         self._save_state()
         self.say("mission started")
-        return 0
+        return MAV_RESULT_ACCEPTED
 
     def set_mission_current(self, seq):
         try:
@@ -416,10 +417,10 @@ class AutopilotProcess:
     def set_speed(self, speed_mps=None):
         """DO_CHANGE_SPEED as a command: the set speed now (None: back to the mission's)."""
         if not self.core.set_speed(speed_mps):
-            return 2  # MAV_RESULT_DENIED
+            return MAV_RESULT_DENIED
         self.say(f"set speed {speed_mps:.2f} m/s" if speed_mps is not None else
                  "set speed: the mission's")
-        return 0
+        return MAV_RESULT_ACCEPTED
 
     def manual_input(self, rudder_norm, sheet_norm):
         self.core.manual_input(rudder_norm, sheet_norm, self._core_time())

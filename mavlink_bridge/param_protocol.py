@@ -46,14 +46,13 @@ from dataclasses import dataclass
 from typing import Any, Callable, Optional, Protocol, Sequence
 
 from pymavlink.dialects.v20 import ardupilotmega as _ardupilotmega
+from .dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
+    MAV_PARAM_TYPE_REAL32, MAV_PARAM_ERROR_DOES_NOT_EXIST, MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE,
+    MAV_SEVERITY_WARNING)
 
 Sender = tuple  # (system id, component id) of a MAVLink peer
 
 # common.xml numbers used here.
-MAV_PARAM_TYPE_REAL32 = 9
-MAV_PARAM_ERROR_DOES_NOT_EXIST = 1
-MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE = 2
-MAV_SEVERITY_WARNING = 4
 PARAM_ID_LEN = 16
 """Width of ``param_id``: names of 16 characters have no NUL terminator."""
 STATUSTEXT_MAX_CHARS = 50

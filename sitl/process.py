@@ -38,12 +38,10 @@ from mavlink_bridge import vehicle_link as vl
 from sitl.environment import toward_to_from
 from sitl.sensors import SENSOR_NAMES, AhrsMeasurement, AnemometerMeasurement, GpsMeasurement
 from sitl.simulation import Simulation
+from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
+    MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL)
 
 #: MAVLink HEARTBEAT identity of the board (docs/vehicle-link.md section 2).
-MAV_TYPE_ONBOARD_CONTROLLER = 18
-MAV_AUTOPILOT_INVALID = 8
-MAV_STATE_ACTIVE = 4
-MAV_STATE_CRITICAL = 5
 AUTOPILOT_COMPONENT = 1
 
 #: ``udpin``: stop sending to an address not heard from for this long, s (pymavlink keeps the

@@ -125,3 +125,22 @@ def test_dialect_xml_is_valid_against_pymavlink_schema(tmp_path):
         'type="float" name="speed"', 'type="real" name="speed"'), encoding="utf-8")
     with pytest.raises(RuntimeError):
         gen_dialect.generate(tmp_path / "invalid.py", broken)
+
+
+def test_vehicle_mode_numbers_are_the_dialects_rover_modes():
+    from autopilot.modes import Mode
+    from mavlink_bridge.modes import ROVER_MODES
+
+    assert {int(m) for m in Mode} == set(ROVER_MODES)
+    for m in Mode:
+        name = "INITIALIZING" if m.name == "INITIALISING" else m.name
+        assert getattr(sailboat, f"ROVER_MODE_{name}") == m
+
+
+def test_pymavlink_pin_is_the_version_the_dialect_was_generated_with():
+    pyproject = (gen_dialect.REPOSITORY_ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    pin = re.search(r'"pymavlink==([^"]+)"', pyproject)
+    assert pin, "pyproject.toml must pin pymavlink exactly"
+    assert pin.group(1) == gen_dialect.recorded_pymavlink_version(gen_dialect.DIALECT_MODULE)
+    attributes = (gen_dialect.REPOSITORY_ROOT / ".gitattributes").read_text(encoding="utf-8")
+    assert "mavlink_bridge/dialect/sailboat.py linguist-generated=true" in attributes

@@ -25,7 +25,8 @@ from autopilot.gcs import (
     GroundStationConfig, GroundStationServer, SigningKey, build_ground_station,
     key_from_passphrase, load_signing_key, split_statustext)
 from navlib.geodesy import ned_to_geodetic
-from autopilot.modes import SUPPORTED_MODES, Mode, decode_set_mode
+from autopilot.gcs import decode_set_mode
+from autopilot.modes import SUPPORTED_MODES, Mode
 from autopilot.parameters import ParamDef, ParameterStore
 from autopilot.types import ControlOutput, GuidanceOutput, NavState
 from autopilot.vehicle_state import SpeedSettable, Vehicle

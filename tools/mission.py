@@ -56,13 +56,12 @@ from mavlink_bridge.mission_protocol import (  # noqa: E402
     CommandRefused, MissionClient, MissionError, MissionRefused, ProtocolTimeouts)
 from tools import plan as planfile  # noqa: E402
 from tools import waypoints as wpl  # noqa: E402
+from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
+    MAV_COMP_ID_MISSIONPLANNER, MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, MAV_STATE_ACTIVE)
 
 DEFAULT_CONNECT = "udpin:0.0.0.0:14550"
 GCS_SYSTEM_ID = 255          # the usual ground-station system id
-GCS_COMPONENT_ID = 190       # MAV_COMP_ID_MISSIONPLANNER
-MAV_TYPE_GCS = 6
-MAV_AUTOPILOT_INVALID = 8
-MAV_STATE_ACTIVE = 4
+GCS_COMPONENT_ID = MAV_COMP_ID_MISSIONPLANNER
 HEARTBEAT_PERIOD_S = 1.0     # our GCS heartbeat while waiting for the vehicle's (s)
 
 EXIT_OK, EXIT_VEHICLE, EXIT_FILE = 0, 1, 2

@@ -34,6 +34,8 @@ from typing import Optional, Sequence
 from mavlink_bridge.mission import (
     GLOBAL_FRAMES, NON_POSITIONAL_COMMANDS, POSITIONAL_COMMANDS, HomePosition, MissionItem,
     degrees_to_e7)
+from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
+    MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_TYPE_SURFACE_BOAT)
 
 PLAN_FILE_TYPE = "Plan"
 PLAN_VERSION = 1
@@ -49,8 +51,6 @@ ALTITUDE_MODE_CALC_ABOVE_TERRAIN = 3
 ALTITUDE_MODE_TERRAIN_FRAME = 4
 
 # MAV_AUTOPILOT / MAV_TYPE defaults for a generated plan (common.xml).
-MAV_AUTOPILOT_ARDUPILOTMEGA = 3
-MAV_TYPE_SURFACE_BOAT = 11
 # QGroundControl's defaults for the planning speeds (m/s); informative only.
 DEFAULT_CRUISE_SPEED = 15
 DEFAULT_HOVER_SPEED = 5

@@ -376,6 +376,7 @@ def run_processes(scenario, controller=None, seed=None, json_path=None, clock="l
     """
     from pymavlink import mavutil
 
+    from mavlink_bridge.dialect import sailboat as mavlink
     from mavlink_bridge.mission_protocol import MissionClient
     from tools.hil import ManagedProcess, free_udp_port, python_module
     from tools.mission import load_mission_file
@@ -400,7 +401,8 @@ def run_processes(scenario, controller=None, seed=None, json_path=None, clock="l
         ("sitl_out", "sitl.out"), ("autopilot_out", "autopilot.out"))}
     export_waypoints(sc, files["mission"])
     loaded = load_mission_file(files["mission"])
-    first_wp_seq = next(i for i, it in enumerate(loaded.items) if it.command == 16)
+    first_wp_seq = next(i for i, it in enumerate(loaded.items)
+                        if it.command == mavlink.MAV_CMD_NAV_WAYPOINT)
     vport, gport = free_udp_port(), free_udp_port()
     procs = []
     conn = None

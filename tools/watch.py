@@ -43,18 +43,25 @@ os.environ["MAVLINK20"] = "1"  # MAVLink 2 before pymavlink.mavutil is imported
 from pymavlink import mavutil  # noqa: E402
 
 from autopilot import gcs as gcs_side  # noqa: E402
-from autopilot.modes import MAV_MODE_FLAG_SAFETY_ARMED, mode_name  # noqa: E402
+from autopilot.modes import mode_name  # noqa: E402
+from mavlink_bridge.dialect import sailboat as mavlink  # noqa: E402
+from mavlink_bridge.dialect.sailboat import (  # noqa: E402  (MAVLink numbers: from the dialect)
+    MAV_AUTOPILOT_INVALID, MAV_COMP_ID_MISSIONPLANNER, MAV_MODE_FLAG_SAFETY_ARMED, MAV_STATE_ACTIVE,
+    MAV_STATE_CRITICAL, MAV_TYPE_GCS)
 
 DEFAULT_CONNECT = "udpin:0.0.0.0:14550"
 GCS_SYSTEM_ID = 255          # the conventional ground-station system id
-GCS_COMPONENT_ID = 190       # MAV_COMP_ID_MISSIONPLANNER
-MAV_TYPE_GCS = 6
-MAV_AUTOPILOT_INVALID = 8
-MAV_STATE_ACTIVE = 4
-MAV_STATE_CRITICAL = 5
-STATE_NAMES = {0: "UNINIT", 1: "BOOT", 2: "CALIBRATING", 3: "STANDBY", 4: "ACTIVE",
-               5: "CRITICAL", 6: "EMERGENCY", 7: "POWEROFF", 8: "TERMINATION"}
-SEVERITY_NAMES = ("EMERGENCY", "ALERT", "CRITICAL", "ERROR", "WARNING", "NOTICE", "INFO", "DEBUG")
+GCS_COMPONENT_ID = MAV_COMP_ID_MISSIONPLANNER
+
+
+def _enum_names(enum: str) -> dict:
+    """Value -> short name (prefix cut) of a dialect enum, without its ``_ENUM_END``."""
+    return {value: entry.name[len(enum) + 1:] for value, entry in mavlink.enums[enum].items()
+            if not entry.name.endswith("_ENUM_END")}
+
+
+STATE_NAMES = _enum_names("MAV_STATE")
+SEVERITY_NAMES = tuple(_enum_names("MAV_SEVERITY").values())
 
 SNAPSHOT_MESSAGES = ("HEARTBEAT", "SYS_STATUS", "GLOBAL_POSITION_INT", "ATTITUDE", "VFR_HUD",
                      "WIND", "SERVO_OUTPUT_RAW", "MISSION_CURRENT")

@@ -16,15 +16,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-HEADER = "QGC WPL 110"
+from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
+    MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_RELATIVE_ALT)
 
-# MAV_CMD and MAV_FRAME numbers used here (MAVLink common.xml).
-MAV_CMD_NAV_WAYPOINT = 16
-MAV_CMD_NAV_LOITER_UNLIM = 17
-MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
-MAV_CMD_DO_CHANGE_SPEED = 178
-MAV_FRAME_GLOBAL = 0
-MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+HEADER = "QGC WPL 110"
 
 
 @dataclass(frozen=True)
