@@ -1,0 +1,40 @@
+"""The import rules of docs/architecture.md ("Packages and who may import whom"), as import-linter
+contracts in pyproject.toml, and the tree's hygiene rules."""
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+REPOSITORY = Path(__file__).resolve().parent.parent
+PRODUCTS = ("navlib", "mavlink_bridge", "sitl", "autopilot", "tools")
+
+
+def test_import_contracts_are_kept():
+    result = subprocess.run(
+        [sys.executable, "-c", "import sys; from importlinter.cli import lint_imports_command; "
+                               "sys.exit(lint_imports_command())", "--no-cache"],
+        cwd=REPOSITORY, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-2000:]
+    assert "0 broken" in result.stdout
+
+
+def _tracked(*patterns):
+    out = subprocess.run(["git", "ls-files", *patterns], cwd=REPOSITORY, capture_output=True,
+                         text=True, check=True).stdout.split()
+    return [REPOSITORY / p for p in out]
+
+
+def test_no_reference_to_files_outside_the_repository():
+    # The paper's notes live in docs/paper-notes.md; no machine paths either.
+    forbidden = re.compile(r"PAPER_NOTES\.md|DESIGN\.md|yacht_model\.md|/home/\w+|/work/\w+|"
+                           r"\.\./shared")
+    hits = []
+    for path in _tracked("*.py", "*.md", "*.yaml", "*.toml", "Makefile"):
+        if path.name == "test_architecture.py" or not path.exists():
+            continue
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            if forbidden.search(line):
+                hits.append(f"{path.relative_to(REPOSITORY)}:{number}: {line.strip()[:100]}")
+    assert not hits, "\n".join(hits[:40])
