@@ -37,7 +37,8 @@ from autopilot.guidance import BaselineGuidance, CompositeILOS, GuidanceParams
 from autopilot.mission_plan import WAYPOINT, MissionRunner, PlanItem
 from autopilot.modes import Mode
 from autopilot.navigation import NavigationEstimator
-from autopilot.types import ControlOutput, GuidanceOutput, NavState
+from autopilot.types import (MISSION_COMPLETE, ControlOutput, CoreStatus, Event, EventKind,
+                             GuidanceOutput, NavState)
 
 #: Controller names accepted by :class:`AutopilotCore` (``--controller`` on the command line).
 CONTROLLERS = ("paper", "baseline")
@@ -57,7 +58,8 @@ def _going_astern(nav) -> bool:
     return (math.isfinite(sog) and math.isfinite(cog) and sog > _ASTERN_SPEED
             and math.cos(cog - nav.heading) < -0.5)
 #: Guidance events the core passes on as they are (the process says each by STATUSTEXT).
-_FORWARDED_EVENTS = ("tack", "gybe", "irons", "irons_recovered", "tack_failed")
+_FORWARDED_EVENTS = frozenset({EventKind.TACK, EventKind.GYBE, EventKind.IRONS,
+                               EventKind.IRONS_RECOVERED, EventKind.TACK_FAILED})
 _GUIDED_MODES = (Mode.AUTO, Mode.RTL, Mode.LOITER)
 
 
@@ -113,19 +115,19 @@ class AutopilotCore:
         self.navigation = NavigationEstimator(config.home_lat_deg, config.home_lon_deg,
                                               config.navigation or None)
         self.guidance, self.controller = self._build(config.guidance, config.gains)
-        self.mode = Mode.HOLD
-        self.armed = False
-        self.failsafe_reason: str | None = None
-        self.failsafe_events = 0
-        #: True while the core sails on the held true-wind estimate (anemometer stale).
-        self.wind_fallback = False
-        self.events: list[str] = []          # what happened in the last step
-        self.last_nav: NavState | None = None
-        self.last_guidance: GuidanceOutput | None = None
-        self.last_output: ControlOutput | None = None
+        self._mode = Mode.HOLD
+        self._armed = False
+        self._failsafe_reason: str | None = None
+        self._failsafe_events = 0
+        self._wind_fallback = False           # sailing on the held true-wind estimate
+        self._events: list[Event] = []        # what happened in the last step
+        self._last_nav: NavState | None = None
+        self._last_guidance: GuidanceOutput | None = None
+        self._last_output: ControlOutput | None = None
+        self._status: CoreStatus | None = None
         self.runner = MissionRunner([], config.default_speed_mps)
         self.segment = None
-        self.mission_complete = False
+        self._mission_complete = False
         self.loiter_point = (0.0, 0.0)
         self._loiter_holding = True
         self._guidance_target = None          # what the guidance path currently is for
@@ -194,15 +196,15 @@ class AutopilotCore:
             use = (nav.gps_age_s <= cfg.gps_timeout_s and nav.ahrs_age_s <= cfg.ahrs_timeout_s
                    and math.isfinite(nav.wind_age_s) and nav.wind_age_s > cfg.wind_timeout_s
                    and estimate_age <= self.config.wind_fallback_s)
-        if use != self.wind_fallback:
-            self.wind_fallback = use
-            self.events.append("wind_fallback" if use else "wind_fallback_end")
+        if use != self._wind_fallback:
+            self._wind_fallback = use
+            self._events.append(Event(EventKind.WIND_FALLBACK if use else EventKind.WIND_FALLBACK_END))
         if not use:
             return nav
         speed, angle = self._apparent_wind_from_true(nav)
         if not (math.isfinite(speed) and math.isfinite(angle)):
-            self.wind_fallback = False
-            self.events.append("wind_fallback_end")
+            self._wind_fallback = False
+            self._events.append(Event(EventKind.WIND_FALLBACK_END))
             return nav
         return replace(nav, apparent_wind_speed=speed, apparent_wind_angle=angle, valid=True)
 
@@ -236,7 +238,7 @@ class AutopilotCore:
             self.runner.current_seq = int(current_seq)
         self.segment = None
         self._guidance_target = None
-        self.mission_complete = False
+        self._mission_complete = False
 
     def set_mission(self, waypoints, set_speed_mps, start_index=0):
         """Convenience: a mission of local waypoints ``(north, east[, radius])`` at one set speed;
@@ -247,15 +249,24 @@ class AutopilotCore:
             items.append(PlanItem(i, WAYPOINT, float(w[0]), float(w[1]), radius))
         self.config.default_speed_mps = float(set_speed_mps)
         self.set_plan(items, start_index)
-        self.armed = True
+        self.arm(True)
         self.set_mode(Mode.AUTO)
+
+    def arm(self, armed: bool) -> None:
+        """Arm (the boat sails its mode) or disarm (the safe state, whatever the mode)."""
+        self._armed = bool(armed)
+
+    def set_home(self, lat_deg: float, lon_deg: float) -> None:
+        """Move home, the origin of the local plane (the navigation re-anchors its fixes)."""
+        self.config.home_lat_deg, self.config.home_lon_deg = lat_deg, lon_deg
+        self.navigation.set_home(lat_deg, lon_deg)
 
     def set_current(self, seq):
         """Jump to mission item ``seq`` (MISSION_SET_CURRENT)."""
         self.runner.current_seq = int(seq)
         self.segment = None
         self._guidance_target = None
-        self.mission_complete = False
+        self._mission_complete = False
 
     def set_mode(self, mode) -> bool:
         """Switch mode; False if the mode is not one this autopilot sails."""
@@ -265,17 +276,17 @@ class AutopilotCore:
             return False
         if mode not in (Mode.MANUAL, Mode.HOLD, Mode.AUTO, Mode.LOITER, Mode.RTL):
             return False
-        if mode == Mode.LOITER and self.mode != Mode.LOITER:
-            nav = self.last_nav
+        if mode == Mode.LOITER and self._mode != Mode.LOITER:
+            nav = self._last_nav
             self.loiter_point = (nav.north, nav.east) if nav is not None else (0.0, 0.0)
             self._loiter_holding = True
-        if mode == Mode.RTL and self.mode != Mode.RTL:
+        if mode == Mode.RTL and self._mode != Mode.RTL:
             self._guidance_target = None
-        if mode == Mode.AUTO and self.mode != Mode.AUTO:
+        if mode == Mode.AUTO and self._mode != Mode.AUTO:
             self.segment = None
             self._guidance_target = None
-            self.mission_complete = False
-        self.mode = mode
+            self._mission_complete = False
+        self._mode = mode
         return True
 
     def set_speed(self, speed_mps=None):
@@ -319,7 +330,7 @@ class AutopilotCore:
             self.controller.reset()
             self._guidance_target = target_key
         g = self.guidance.update(nav, dt)
-        self.last_guidance = g
+        self._last_guidance = g
         return g
 
     def _auto(self, nav, dt, t):
@@ -346,15 +357,15 @@ class AutopilotCore:
             return self._end_segment(seg, nav, dt, t)
         g = self._follow(("auto", seg), list(seg.waypoints), seg.set_speed, nav, dt)
         for ev in g.events:
-            if ev.startswith("waypoint_reached:"):
-                i = int(ev.split(":", 1)[1])
+            if ev.kind is EventKind.WAYPOINT_REACHED:
+                i = ev.seq
                 seq = seg.seqs[i] if 0 <= i < len(seg.seqs) else None
                 if seq is not None:
-                    self.events.append(f"waypoint_reached:{seq}")
+                    self._events.append(Event(EventKind.WAYPOINT_REACHED, seq=seq))
                     nxt = self.runner.next_seq_after(seq)
                     self.runner.current_seq = nxt if nxt is not None else seq
-            elif ev in _FORWARDED_EVENTS:
-                self.events.append(ev)
+            elif ev.kind in _FORWARDED_EVENTS:
+                self._events.append(ev)
         if 0 <= g.target_index < len(seg.seqs) and seg.seqs[g.target_index] is not None:
             self.runner.current_seq = seg.seqs[g.target_index]   # MISSION_CURRENT: the target
         if g.mission_complete:
@@ -375,41 +386,41 @@ class AutopilotCore:
     def _end_segment(self, seg, nav, dt, t):
         if seg.end == "hold":
             self._hold_until = t + seg.hold_s
-            self.events.append(f"hold:{seg.hold_s:g}")
+            self._events.append(Event(EventKind.HOLD, hold_s=seg.hold_s))
             return self._safe("hold")
         if seg.end == "rtl":
             self.set_mode(Mode.RTL)
-            self.events.append("rtl")
+            self._events.append(Event(EventKind.RTL))
             return self._rtl(nav, dt, t)
         if seg.end == "loiter":
-            self.mode = Mode.LOITER
+            self._mode = Mode.LOITER
             self.loiter_point = seg.loiter_point
             self._loiter_holding = False
-            self.events.append("loiter")
+            self._events.append(Event(EventKind.LOITER))
             return self._loiter(nav, dt, t)
         self._complete()
         return self._safe("complete")
 
     def _complete(self):
-        if not self.mission_complete:
-            self.mission_complete = True
-            self.events.append("mission_complete")
-        self.mode = Mode.HOLD
+        if not self._mission_complete:
+            self._mission_complete = True
+            self._events.append(MISSION_COMPLETE)
+        self._mode = Mode.HOLD
 
     def _rtl(self, nav, dt, t):
         if math.hypot(nav.north, nav.east) < self.config.loiter_radius_m:
-            self.mode = Mode.LOITER
+            self._mode = Mode.LOITER
             self.loiter_point = (0.0, 0.0)
             self._loiter_holding = True
-            self.events.append("home_reached")
+            self._events.append(Event(EventKind.HOME_REACHED))
             return self._safe("loiter")
         if self._guidance_target is None or self._guidance_target[0] != "rtl":
             self._rtl_start = (nav.north, nav.east)
         g = self._follow(("rtl", self._rtl_start), [self._rtl_start, (0.0, 0.0)],
                          self.config.default_speed_mps, nav, dt)
         for ev in g.events:
-            if ev in _FORWARDED_EVENTS:
-                self.events.append(ev)
+            if ev.kind in _FORWARDED_EVENTS:
+                self._events.append(ev)
         return self._control(nav, g, dt)
 
     def _loiter(self, nav, dt, t):
@@ -428,13 +439,14 @@ class AutopilotCore:
                          nav, dt)
         return self._control(nav, g, dt)
 
-    def step(self, time_s: float) -> ControlOutput:
-        """Run one control period at time ``time_s`` (s) and return the actuator commands."""
+    def step(self, time_s: float) -> CoreStatus:
+        """Run one control period at time ``time_s`` (s); the record holds the actuator commands
+        (``output``), the state after the step and its typed events."""
         dt = 0.0 if self._last_step_time is None else max(0.0, time_s - self._last_step_time)
         self._last_step_time = time_s
-        self.events = []
+        self._events = []
         nav = self._wind_fallback_state(self.navigation.state(time_s))
-        self.last_nav = nav
+        self._last_nav = nav
         if dt <= 0.0:
             dt = 1e-3
         out = self._step_mode(nav, dt, time_s)
@@ -446,39 +458,97 @@ class AutopilotCore:
             # Servo limits (SERVO_RUD_MAX, SERVO_SHEET_MAX): end-stop protection.
             out.rudder = min(c.rudder_max_rad, max(-c.rudder_max_rad, out.rudder))
             out.sheet = min(c.sheet_max_rad, max(0.0, out.sheet))
-        self.last_output = out
-        return out
+        self._last_output = out
+        self._status = CoreStatus(
+            time_s, out, nav, self._last_guidance, self._mode, self._armed,
+            self._failsafe_reason, self._wind_fallback, self._mission_complete,
+            self.runner.current_seq, tuple(self._events))
+        return self._status
 
     def _step_mode(self, nav, dt, t):
-        if self.mode == Mode.MANUAL:
+        if self._mode == Mode.MANUAL:
             self._set_failsafe(None)
             rn, sn, tm = self._manual
             if t - tm > self.config.manual_timeout_s:
                 return self._safe("manual timeout")
             c = self.config
             return ControlOutput(rn * c.rudder_max_rad, sn * c.sheet_max_rad, 0.0, {"manual": 1.0})
-        if not self.armed or self.mode in _SAFE_MODES:
+        if not self._armed or self._mode in _SAFE_MODES:
             self._set_failsafe(None if nav.valid else self._stale_reason(nav))
-            return self._safe("disarmed" if not self.armed else "hold")
+            return self._safe("disarmed" if not self._armed else "hold")
         if not nav.valid:
             self._set_failsafe(self._stale_reason(nav))
             return self._safe("failsafe")
         self._set_failsafe(None)
-        if self.mode == Mode.AUTO:
+        if self._mode == Mode.AUTO:
             return self._auto(nav, dt, t)
-        if self.mode == Mode.RTL:
+        if self._mode == Mode.RTL:
             return self._rtl(nav, dt, t)
         return self._loiter(nav, dt, t)
 
     def _set_failsafe(self, reason):
-        if reason != self.failsafe_reason:
+        if reason != self._failsafe_reason:
             if reason is not None:
-                self.failsafe_events += 1
-                self.events.append(f"failsafe:{reason}")
-            elif self.failsafe_reason is not None:
-                self.events.append("failsafe_cleared")
-            self.failsafe_reason = reason
+                self._failsafe_events += 1
+                self._events.append(Event(EventKind.FAILSAFE, reason=reason))
+            elif self._failsafe_reason is not None:
+                self._events.append(Event(EventKind.FAILSAFE_CLEARED))
+            self._failsafe_reason = reason
 
+    # --- read-only view (nothing outside the core writes its state) -------------------------
     @property
     def failsafe_active(self) -> bool:
-        return self.failsafe_reason is not None
+        return self._failsafe_reason is not None
+
+    @property
+    def status(self) -> CoreStatus | None:
+        """The record the last :meth:`step` returned (None before the first)."""
+        return self._status
+
+    @property
+    def mode(self) -> Mode:
+        return self._mode
+
+    @property
+    def armed(self) -> bool:
+        return self._armed
+
+    @property
+    def home(self) -> tuple[float, float]:
+        """Home latitude and longitude, deg (the origin of the local plane)."""
+        return self.config.home_lat_deg, self.config.home_lon_deg
+
+    @property
+    def failsafe_reason(self) -> str | None:
+        return self._failsafe_reason
+
+    @property
+    def failsafe_events(self) -> int:
+        """How many times the core has entered a failsafe."""
+        return self._failsafe_events
+
+    @property
+    def wind_fallback(self) -> bool:
+        """True while the core sails on the held true-wind estimate (anemometer stale)."""
+        return self._wind_fallback
+
+    @property
+    def events(self) -> tuple:
+        """The events of the last step."""
+        return tuple(self._events)
+
+    @property
+    def last_nav(self) -> NavState | None:
+        return self._last_nav
+
+    @property
+    def last_guidance(self) -> GuidanceOutput | None:
+        return self._last_guidance
+
+    @property
+    def last_output(self) -> ControlOutput | None:
+        return self._last_output
+
+    @property
+    def mission_complete(self) -> bool:
+        return self._mission_complete

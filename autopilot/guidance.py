@@ -35,7 +35,7 @@ from dataclasses import dataclass, field, fields
 from autopilot.path import PathTracker, Waypoint, as_waypoint, wrap_angle
 from autopilot.polar import SpeedPolar
 from autopilot.seamanship import Seamanship
-from autopilot.types import GuidanceOutput, NavState
+from autopilot.types import GYBE, TACK, GuidanceOutput, NavState
 from navlib.filters import DirectionLowPass, lowpass
 
 __all__ = [
@@ -1058,12 +1058,12 @@ class CompositeILOS(_GuidanceBase):
                     discontinuity = True
                     if upwind:
                         self._tacks += 1
-                        events.append("tack")
+                        events.append(TACK)
                         # On board zeta the bow sits at -zeta theta off the wind axis (25).
                         self.seamanship.tack_started(self._time, -zeta)
                     else:
                         self._gybes += 1
-                        events.append("gybe")
+                        events.append(GYBE)
             self._zeta = zeta
             # (25): psi_d = wrap(psi_tw + pi) - zeta theta - beta_s
             # (27): psi_d = psi_tw - zeta vartheta - beta_s
@@ -1244,14 +1244,14 @@ class BaselineGuidance(_GuidanceBase):
                                                       path.cross_track_error, leg.path_angle,
                                                       events)
         zone = "crosswind" if mode == "direct" else "upwind"
-        if "tack" in events:
+        if TACK in events:
             # Tack target: the other tack's close-hauled heading, bow on side -tack_side.
             self.seamanship.tack_started(self._time, -self._tack_side)
         heading_ref, _, changed = self._supervise(nav, heading_ref, speed, events)
         if self.seamanship.tack_failed and self._tacking:
             self._tacking = False            # back to the tack the apparent wind says
             self._tack_clear = self._time
-        discontinuity = switched or mode != self._mode or "tack" in events or changed
+        discontinuity = switched or mode != self._mode or TACK in events or changed
         self._mode = mode
         self._rate.update(heading_ref, dt, discontinuity)
         return self._output(heading_ref, zone, tack_side, events, psi_tw)
@@ -1325,7 +1325,7 @@ class BaselineGuidance(_GuidanceBase):
             self._tacking = True
             self._tack_start = self._time
             self._tacks += 1
-            events.append("tack")
+            events.append(TACK)
             return self._tack_heading, "tacking", self._tack_side
         if current == 1:
             return starboard_heading, "close_hauled", 1

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.types import MISSION_COMPLETE, Event, EventKind
 from navlib.angles import wrap_pi as wrap_angle
 
 #: Legs shorter than this are degenerate (two coincident waypoints): they have no direction of
@@ -183,8 +184,8 @@ class PathTracker:
     does. Passing the perpendicular matters on zigzag legs, where the boat may cross it up to d_c
     off the track. The guidance may also ask for turn anticipation (``anticipation`` of
     :meth:`step`): the leg is then left when its along-track distance to go is at most that many
-    metres (a fly-by turn onto the next line). Each switch emits ``"waypoint_reached:<i + 1>"``;
-    passing the last waypoint emits ``"mission_complete"`` once, after which the last leg stays
+    metres (a fly-by turn onto the next line). Each switch emits a ``WAYPOINT_REACHED`` event with ``seq = i + 1``;
+    passing the last waypoint emits ``MISSION_COMPLETE`` once, after which the last leg stays
     active and its extension beyond the last waypoint is followed (stopping is for the mode logic). Several switches may happen in one
     update (coincident waypoints, a degenerate leg).
 
@@ -289,10 +290,10 @@ class PathTracker:
                                                   anticipation if not switched else 0.0):
             old = self.leg
             x_e_carry = (old.along(north, east) - self.eta * old.scale) if self.initialised else 0.0
-            events.append(f"waypoint_reached:{self.leg_index + 1}")
+            events.append(Event(EventKind.WAYPOINT_REACHED, seq=self.leg_index + 1))
             if self.leg_index + 1 >= len(self.legs):
                 self.complete = True
-                events.append("mission_complete")
+                events.append(MISSION_COMPLETE)
                 break
             self.leg_index += 1
             switched = True

@@ -37,6 +37,7 @@ from autopilot.mission_plan import LOITER, RTL, SPEED, WAYPOINT, PlanItem
 from autopilot.modes import Mode
 from autopilot.parameters import ParameterStore
 from autopilot.tunables import core_configuration, parameter_definitions
+from autopilot.types import EventKind
 from mavlink_bridge import links as mlinks
 from mavlink_bridge import vehicle_link as vl
 from mavlink_bridge.mission import MissionStore
@@ -44,7 +45,7 @@ from navlib.geodesy import geodetic_to_ned
 from navlib.persistence import atomic_write_text
 from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
     MAV_TYPE_SURFACE_BOAT, MAV_AUTOPILOT_GENERIC, MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED,
-    MAV_RESULT_FAILED, MAV_RESULT_TEMPORARILY_REJECTED)
+    MAV_RESULT_FAILED, MAV_RESULT_TEMPORARILY_REJECTED, MAV_MODE_FLAG_SAFETY_ARMED)
 
 #: Real time: heartbeats, ground-station traffic and link checks are not started when the next
 #: control step is due within this, s, so that they never delay it (jitter).
@@ -290,7 +291,7 @@ class AutopilotProcess:
         try:
             with open(self._state_path, encoding="utf-8") as fh:
                 st = json.load(fh)
-            self.core.armed = bool(st.get("armed", False))
+            self.core.arm(bool(st.get("armed", False)))
             self.core.set_mode(int(st.get("mode", Mode.HOLD)))
             self.say(f"restored mode {Mode(self.core.mode).name}, "
                      f"{'armed' if self.core.armed else 'disarmed'}, mission item "
@@ -300,7 +301,7 @@ class AutopilotProcess:
         except (OSError, ValueError, TypeError) as exc:
             self.say(f"ignoring unreadable {self._state_path}: {exc}")
         if self.args.auto and self.mission_store.items:
-            self.core.armed = True
+            self.core.arm(True)
             self.core.set_mode(Mode.AUTO)
             self._save_state()
 
@@ -319,8 +320,7 @@ class AutopilotProcess:
 
     def _set_home(self, lat, lon):
         self.home = (lat, lon)
-        self.core.config.home_lat_deg, self.core.config.home_lon_deg = lat, lon
-        self.core.navigation.set_home(lat, lon)
+        self.core.set_home(lat, lon)
         from mavlink_bridge.mission import HomePosition
         self.mission_store.set_home(HomePosition.from_degrees(lat, lon))
         self._load_mission()
@@ -390,7 +390,7 @@ class AutopilotProcess:
     def request_arm(self, arm, force=False):
         if arm and self.home is None and not force:
             return MAV_RESULT_TEMPORARILY_REJECTED  # until home (first GPS fix) is known
-        self.core.armed = bool(arm)
+        self.core.arm(bool(arm))
         self._save_state()
         self.say("armed" if arm else "disarmed")
         return MAV_RESULT_ACCEPTED
@@ -400,7 +400,7 @@ class AutopilotProcess:
             return MAV_RESULT_DENIED  # no mission
         if first:
             self.set_mission_current(first)
-        self.core.armed = True
+        self.core.arm(True)
         self.core.set_mode(Mode.AUTO)
         self._save_state()
         self.say("mission started")
@@ -468,54 +468,56 @@ class AutopilotProcess:
     def _step(self, t, frame):
         start = time.monotonic()
         prev_fs = self.core.failsafe_reason
-        out = self.core.step(t)
+        status = self.core.step(t)
+        out = status.output
         self.vehicle.send(vl.ActuatorCommandRecord(max(0.0, t), frame, out.rudder, out.sheet))
         end = time.monotonic()
         self.stats.record(start, end, self.period)
-        self._after_step(t, frame, out, prev_fs)
+        self._after_step(t, frame, status, prev_fs)
 
-    def _after_step(self, t, frame, out, prev_fs):
+    def _after_step(self, t, frame, status, prev_fs):
         core = self.core
-        for ev in core.events:
-            if ev.startswith("waypoint_reached:"):
-                seq = int(ev.split(":", 1)[1])
-                self.say(f"reached waypoint {seq}")
+        out = status.output
+        for ev in status.events:
+            kind = ev.kind
+            if kind is EventKind.WAYPOINT_REACHED:
+                self.say(f"reached waypoint {ev.seq}")
                 if self.gcs is not None:
-                    self.gcs.mission_item_reached(seq)
-            elif ev in ("tack", "gybe"):
-                self.say(ev)
-            elif ev == "irons":
+                    self.gcs.mission_item_reached(ev.seq)
+            elif kind in (EventKind.TACK, EventKind.GYBE):
+                self.say(kind.value)
+            elif kind is EventKind.IRONS:
                 self.say("in irons: sheet eased, bearing away to build speed", 4)
-            elif ev == "irons_recovered":
+            elif kind is EventKind.IRONS_RECOVERED:
                 self.say("out of irons: speed built, back on course")
-            elif ev == "tack_failed":
+            elif kind is EventKind.TACK_FAILED:
                 self.say("tack failed: back to the old board", 4)
-            elif ev == "mission_complete":
+            elif kind is EventKind.MISSION_COMPLETE:
                 self.say("mission complete")
                 self._save_state()
-            elif ev.startswith("failsafe:"):
-                self.say(f"failsafe ({ev.split(':', 1)[1]}): rudder centred, sail eased", 2)
-            elif ev == "failsafe_cleared":
+            elif kind is EventKind.FAILSAFE:
+                self.say(f"failsafe ({ev.reason}): rudder centred, sail eased", 2)
+            elif kind is EventKind.FAILSAFE_CLEARED:
                 self.say("failsafe cleared: sensors back", 5)
-            elif ev == "wind_fallback":
+            elif kind is EventKind.WIND_FALLBACK:
                 self.say(f"anemometer stale: sailing on the last true-wind estimate for up to "
                          f"{core.config.wind_fallback_s:g} s", 4)
-            elif ev == "wind_fallback_end":
-                back = core.last_nav.wind_age_s <= core.navigation.config.wind_timeout_s
+            elif kind is EventKind.WIND_FALLBACK_END:
+                back = status.nav.wind_age_s <= core.navigation.config.wind_timeout_s
                 self.say("anemometer fallback ended" + (": anemometer back" if back else ""), 5)
-            elif ev in ("rtl", "loiter", "home_reached"):
-                self.say(ev.replace("_", " "))
+            elif kind in (EventKind.RTL, EventKind.LOITER, EventKind.HOME_REACHED):
+                self.say(kind.value.replace("_", " "))
                 self._save_state()
-        seq = core.runner.current_seq
+        seq = status.current_seq
         if self.mission_store.items and seq != self.mission_store.current:
             # A seq the store does not hold (a mission replaced meanwhile) is not persisted.
             with contextlib.suppress(ValueError):
                 self.mission_store.set_current(seq)
         if self._log_fh:
-            g, nav = core.last_guidance, core.last_nav
+            g, nav = status.guidance, status.nav
             sig = out.signals
             self._log.writerow([
-                f"{t:.6g}", frame, int(core.mode), int(core.armed),
+                f"{t:.6g}", frame, int(status.mode), int(status.armed),
                 *(f"{v:.6g}" for v in ((nav.north, nav.east, nav.heading, nav.heel, nav.surge,
                                          nav.sway) if nav else (math.nan,) * 6)),
                 f"{g.heading_ref:.6g}" if g else "nan", g.zone if g else "none",
@@ -525,7 +527,7 @@ class AutopilotProcess:
                 f"{sig.get('lambda_gu', math.nan):.6g}", f"{sig.get('lambda_gr', math.nan):.6g}",
                 f"{nav.true_wind_speed:.6g}" if nav else "nan",
                 f"{nav.true_wind_from:.6g}" if nav else "nan",
-                core.failsafe_reason or "", ";".join(core.events)])
+                status.failsafe or "", ";".join(map(str, status.events))])
 
     def _wait(self, timeout):
         fds = [f for f in [self.vehicle.fileno()] + (self.gcs.filenos() if self.gcs else [])
@@ -571,7 +573,7 @@ class AutopilotProcess:
                     next_deadline += missed * self.period
             if not self.sim_clock and next_deadline - time.monotonic() < BACKGROUND_GUARD_S:
                 continue                 # the control step is due soon: background work waits
-            self.vehicle_hb.set_state(base_mode=(128 if self.core.armed else 0),
+            self.vehicle_hb.set_state(base_mode=(MAV_MODE_FLAG_SAFETY_ARMED if self.core.armed else 0),
                                       custom_mode=int(self.core.mode))
             self.vehicle_hb.update(now)
             if self.gcs is not None:

@@ -43,6 +43,8 @@ from __future__ import annotations
 import math
 
 from autopilot.polar import SpeedPolar
+from autopilot.types import IRONS as IRONS_EVENT
+from autopilot.types import IRONS_RECOVERED, TACK_FAILED
 from navlib.angles import wrap_pi
 
 SAILING, IRONS, BUILDING = "sailing", "irons", "building"
@@ -174,7 +176,7 @@ class Seamanship:
             elif time_s - start > p.tack_timeout:
                 self._tack = None
                 self.tack_failed = True
-                events.append("tack_failed")
+                events.append(TACK_FAILED)
         # Not while the bow is falling off: the boat coming out by itself (a start head to wind,
         # the end of a slow tack) has its bow further from the wind at the end of IRONS_TIME
         # than at its start by _FALLING_OFF (the yaw rate itself swings with every wave).
@@ -195,10 +197,10 @@ class Seamanship:
                 if self._tack is not None:
                     self._tack = None
                     self.tack_failed = True
-                    events.append("tack_failed")
+                    events.append(TACK_FAILED)
                 self._enter(IRONS, time_s)
                 self.side = 1 if off >= 0.0 else -1
-                events.append("irons")
+                events.append(IRONS_EVENT)
                 changed = True
         if self.state == IRONS:
             # The side is kept (a seaway swings the bow +-20 deg about the wind; following it
@@ -218,7 +220,7 @@ class Seamanship:
             built = speed >= need
             if built or time_s - self._state_since > p.irons_build_timeout:
                 self._enter(SAILING, time_s)
-                events.append("irons_recovered")
+                events.append(IRONS_RECOVERED)
                 changed = True
             elif in_cone and slow:
                 self._enter(IRONS, time_s)       # lost it again: ease and fall off

@@ -4,7 +4,62 @@ Units are SI, angles in radians. See docs/architecture.md for the conventions.
 """
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
+from typing import Optional
+
+
+class EventKind(str, enum.Enum):
+    """What happened in a step (the value is the event's name in logs and summaries)."""
+
+    TACK = "tack"
+    GYBE = "gybe"
+    WAYPOINT_REACHED = "waypoint_reached"   # seq: path waypoint (guidance) or mission item (core)
+    MISSION_COMPLETE = "mission_complete"
+    IRONS = "irons"
+    IRONS_RECOVERED = "irons_recovered"
+    TACK_FAILED = "tack_failed"
+    FAILSAFE = "failsafe"                   # reason: "gps", "ahrs", "wind", "navigation"
+    FAILSAFE_CLEARED = "failsafe_cleared"
+    WIND_FALLBACK = "wind_fallback"
+    WIND_FALLBACK_END = "wind_fallback_end"
+    HOLD = "hold"                           # hold_s: the mission's hold time
+    RTL = "rtl"
+    LOITER = "loiter"
+    HOME_REACHED = "home_reached"
+
+
+@dataclass(frozen=True)
+class Event:
+    """One typed event; ``str(event)`` is its name in logs and run summaries
+    (``"waypoint_reached:3"``, ``"failsafe:gps"``, ``"hold:5"``, ``"tack"``)."""
+
+    kind: EventKind
+    seq: Optional[int] = None
+    reason: Optional[str] = None
+    hold_s: Optional[float] = None
+
+    def __str__(self) -> str:
+        if self.seq is not None:
+            return f"{self.kind.value}:{self.seq}"
+        if self.reason is not None:
+            return f"{self.kind.value}:{self.reason}"
+        if self.hold_s is not None:
+            return f"{self.kind.value}:{self.hold_s:g}"
+        return self.kind.value
+
+
+TACK = Event(EventKind.TACK)
+GYBE = Event(EventKind.GYBE)
+MISSION_COMPLETE = Event(EventKind.MISSION_COMPLETE)
+IRONS = Event(EventKind.IRONS)
+IRONS_RECOVERED = Event(EventKind.IRONS_RECOVERED)
+TACK_FAILED = Event(EventKind.TACK_FAILED)
+
+
+def event_names(events) -> tuple:
+    """The events' names (``str`` of each), for logs and comparisons."""
+    return tuple(str(e) for e in events)
 
 
 @dataclass(frozen=True)
@@ -54,8 +109,8 @@ class GuidanceOutput:
     bearing_to_target: float     # rad
     tack_side: int               # zeta of Eqs. (24)/(26): +1/-1 on zigzag legs, 0 on crosswind legs
     true_wind_toward: float      # psi_tw, rad, the direction the wind blows TOWARD (note 1)
-    events: tuple = ()           # "tack", "gybe", "waypoint_reached:<i>", "mission_complete",
-    #                              "irons", "irons_recovered", "tack_failed"
+    events: tuple = ()           # Event: TACK, GYBE, WAYPOINT_REACHED (seq = waypoint index),
+    #                              MISSION_COMPLETE, IRONS, IRONS_RECOVERED, TACK_FAILED
     mission_complete: bool = False
     sail_ease: float = 0.0       # seamanship: 0 none; (0, 1) take this fraction of the sail's
     #                              attack angle away (bearing away slowly); 1 sheet fully out
@@ -70,3 +125,20 @@ class ControlOutput:
     sheet: float                 # maximum sail angle command, rad, in [0, pi/2]
     sail_angle: float            # the controller's intended boom angle delta_s, rad
     signals: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class CoreStatus:
+    """What one :meth:`autopilot.core.AutopilotCore.step` did: the command and the state after it."""
+
+    time_s: float
+    output: ControlOutput        # the actuator command of this step
+    nav: Optional[NavState]      # the navigation state it used
+    guidance: Optional[GuidanceOutput]   # the latest guidance output (None before the first)
+    mode: int                    # autopilot.modes.Mode
+    armed: bool
+    failsafe: Optional[str]      # None, or why the safe state is commanded ("gps", ...)
+    wind_fallback: bool          # sailing on the held true-wind estimate
+    mission_complete: bool
+    current_seq: int             # the mission item being sailed to (MISSION_CURRENT)
+    events: tuple = ()           # Event, in the order they happened

@@ -518,7 +518,7 @@ def _crosswind_lambda_against_the_plant(wind_speed, seed=4, t_window=(100.0, 300
         for m in sim.sample():
             deliver(core, m)
         if step % 2 == 0:
-            out = core.step(t)
+            out = core.step(t).output
             sim.command(*quantised_command(out, t))
             if t >= t_window[0]:
                 o = sim.outputs

@@ -13,7 +13,7 @@ from autopilot.guidance import (PARAMETER_NAMES, BaselineGuidance, CompositeILOS
                                 Waypoint, classify_leg_zone, parameter_table,
                                 saturate_apparent_wind_angle, saturated_heading_error,
                                 schmitt_tack_side, true_wind_toward, upwind_heading, wrap_angle)
-from autopilot.types import GuidanceOutput, NavState
+from autopilot.types import GuidanceOutput, NavState, event_names
 
 DEG = math.pi / 180.0
 WIND_SPEED = 8.5          # m/s, the paper's mean wind
@@ -70,7 +70,7 @@ def sail_kinematic(guidance, start, heading, wind_from, speed=3.0, dt=0.1, max_t
 
 
 def event_times(log, name):
-    return [t for (t, _, _, out) in log if name in out.events]
+    return [t for (t, _, _, out) in log if name in event_names(out.events)]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -254,21 +254,21 @@ def test_zigzag_flips_exactly_at_dc_with_minimum_interval(kind):
     g = CompositeILOS(p)
     g.set_path([(0.0, 0.0), (10000.0, 0.0)])
     out = g.update(nav(100.0, 20.0, 0.0, wind_from=wind_from), 0.1)
-    assert out.zone == kind and out.tack_side == +1 and out.events == ()   # starts on its side
+    assert out.zone == kind and out.tack_side == +1 and event_names(out.events) == ()   # starts on its side
     # zeta = +1 steers to port of the path (y_e decreasing), Eq. (25)/(27) sign check.
     assert wrap_angle(out.heading_ref - out.path_angle) < 0.0
     out = g.update(nav(150.0, -d + 1e-6, 0.0, wind_from=wind_from), 1.0)
-    assert out.tack_side == +1 and out.events == ()
+    assert out.tack_side == +1 and event_names(out.events) == ()
     out = g.update(nav(150.0, -d, 0.0, wind_from=wind_from), 1.0)
-    assert out.tack_side == -1 and out.events == (event,)
+    assert out.tack_side == -1 and event_names(out.events) == (event,)
     assert wrap_angle(out.heading_ref - out.path_angle) > 0.0       # now to starboard
     # Immediately on the other boundary: held until min_maneuver_interval has passed.
     t_flip = g.time_s
     while g.time_s - t_flip < p.min_maneuver_interval - 1e-9:
         out = g.update(nav(150.0, d + 1.0, 0.0, wind_from=wind_from), 0.5)
         if g.time_s - t_flip < p.min_maneuver_interval - 1e-9:
-            assert out.tack_side == -1 and out.events == ()
-    assert out.tack_side == +1 and out.events == (event,)
+            assert out.tack_side == -1 and event_names(out.events) == ()
+    assert out.tack_side == +1 and event_names(out.events) == (event,)
     assert g.maneuver_counts == ((2, 0) if kind == "upwind" else (0, 2))
 
 
@@ -375,7 +375,7 @@ def test_kinematic_crosswind_converges_without_maneuvers():
     assert all(out.tack_side == 0 for (_, _, _, out) in log)
     tail = [abs(cross_track(n, e, a, b)) for (t, n, e, _) in log if t > 120.0]
     assert max(tail) < 0.5
-    assert not any(ev in ("tack", "gybe") for (_, _, _, out) in log for ev in out.events)
+    assert not any(ev in ("tack", "gybe") for (_, _, _, out) in log for ev in event_names(out.events))
 
 
 def test_ilos_no_go_clamp():
@@ -501,15 +501,15 @@ def test_due_zigzag_tack_waits_for_the_minimum_speed():
     g.set_path([(0.0, 0.0), (10000.0, 0.0)])
     g.update(nav(100.0, 20.0, 0.0, wind_from=0.0), 0.1)                    # zeta = +1
     out = g.update(nav(150.0, -45.0, 0.0, speed=1.0, wind_from=0.0), 20.0)
-    assert out.tack_side == +1 and out.events == ()                         # too slow
+    assert out.tack_side == +1 and event_names(out.events) == ()                         # too slow
     out = g.update(nav(150.0, -45.0, 0.0, speed=3.0, wind_from=0.0), 1.0)
-    assert out.tack_side == -1 and out.events == ("tack",)
+    assert out.tack_side == -1 and event_names(out.events) == ("tack",)
     # gybes do not pass the bow through the wind: not held
     g = CompositeILOS(p)
     g.set_path([(0.0, 0.0), (10000.0, 0.0)])
     g.update(nav(100.0, 10.0, 0.0, wind_from=math.pi), 0.1)
     out = g.update(nav(150.0, -30.0, 0.0, speed=1.0, wind_from=math.pi), 20.0)
-    assert out.events == ("gybe",)
+    assert event_names(out.events) == ("gybe",)
 
 
 @pytest.mark.parametrize("kind", ["upwind", "downwind"])
@@ -527,9 +527,9 @@ def test_maneuver_lead_flips_on_the_predicted_cross_track_error(kind):
     out = g.update(nav(100.0, 20.0, -cone, speed=speed, wind_from=wind_from), 0.1)
     assert out.tack_side == +1
     out = g.update(nav(150.0, -d + early + 0.01, -cone, speed=speed, wind_from=wind_from), 20.0)
-    assert out.tack_side == +1 and out.events == ()
+    assert out.tack_side == +1 and event_names(out.events) == ()
     out = g.update(nav(150.0, -d + early - 0.01, -cone, speed=speed, wind_from=wind_from), 0.1)
-    assert out.tack_side == -1 and out.events != ()
+    assert out.tack_side == -1 and event_names(out.events) != ()
     # moving away from the boundary (just after a flip) the prediction never flips back early
     out = g.update(nav(150.0, -d + 5.0, -cone, speed=speed, wind_from=wind_from), 30.0)
     assert out.tack_side == -1
@@ -630,7 +630,7 @@ def test_along_track_error_carries_over_a_leg_switch():
         if out.leg_index == 1:
             break
         previous = out
-    assert out.events == ("waypoint_reached:1",) and out.target_index == 2
+    assert event_names(out.events) == ("waypoint_reached:1",) and out.target_index == 2
     assert 0.0 < previous.along_track_error < 10.0                       # not at the bound
     # x_e keeps growing at (U - u_d*) dt through the switch: no jump
     assert out.along_track_error == pytest.approx(previous.along_track_error + 0.5 * dt, abs=1e-9)
@@ -656,7 +656,7 @@ def test_waypoint_switching_and_mission_complete():
     g = CompositeILOS(GuidanceParams())
     g.set_path(wps)
     log = sail_kinematic(g, (-20.0, 10.0), 0.0, -45 * DEG)     # both legs crosswind
-    events = [ev for (_, _, _, out) in log for ev in out.events]
+    events = [ev for (_, _, _, out) in log for ev in event_names(out.events)]
     assert events == ["waypoint_reached:1", "waypoint_reached:2", "mission_complete"]
     legs = [out.leg_index for (_, _, _, out) in log]
     assert legs == sorted(legs) and set(legs) == {0, 1}
@@ -665,7 +665,7 @@ def test_waypoint_switching_and_mission_complete():
     assert last.mission_complete and last.leg_index == 1
     # After completion: no more events, the extension of the last leg is followed.
     out = g.update(nav(300.0, 320.0, 90 * DEG, wind_from=-45 * DEG), 0.1)
-    assert out.mission_complete and out.events == () and out.leg_index == 1
+    assert out.mission_complete and event_names(out.events) == () and out.leg_index == 1
     assert out.distance_to_target == pytest.approx(20.0)
 
 
@@ -677,13 +677,13 @@ def test_switching_by_radius_and_by_passing_the_perpendicular():
     assert out.leg_index == 0 and out.distance_to_target == pytest.approx(20.0)
     assert out.bearing_to_target == pytest.approx(0.0)
     out = g.update(nav(91.0, 0.0, 0.0, wind_from=90 * DEG), 0.1)     # inside 10 m, not passed
-    assert out.leg_index == 1 and out.events == ("waypoint_reached:1",)
+    assert out.leg_index == 1 and event_names(out.events) == ("waypoint_reached:1",)
     # passing the perpendicular 30 m off the track
     g.set_path([(0.0, 0.0), (100.0, 0.0), (100.0, 100.0)])
     out = g.update(nav(99.0, -30.0, 0.0, wind_from=90 * DEG), 0.1)
     assert out.leg_index == 0
     out = g.update(nav(100.5, -30.0, 0.0, wind_from=90 * DEG), 0.1)
-    assert out.leg_index == 1 and out.events == ("waypoint_reached:1",)
+    assert out.leg_index == 1 and event_names(out.events) == ("waypoint_reached:1",)
     # a waypoint's own radius overrides the default
     g.set_path([(0.0, 0.0), Waypoint(100.0, 0.0, acceptance_radius=40.0), (100.0, 100.0, 5.0)])
     out = g.update(nav(61.0, 0.0, 0.0, wind_from=90 * DEG), 0.1)
@@ -691,7 +691,7 @@ def test_switching_by_radius_and_by_passing_the_perpendicular():
     out = g.update(nav(100.0, 94.0, 90 * DEG, wind_from=0.0), 0.1)
     assert not out.mission_complete
     out = g.update(nav(100.0, 95.5, 90 * DEG, wind_from=0.0), 0.1)
-    assert out.mission_complete and out.events == ("waypoint_reached:2", "mission_complete")
+    assert out.mission_complete and event_names(out.events) == ("waypoint_reached:2", "mission_complete")
 
 
 def test_turn_anticipation_onto_a_crosswind_leg():
@@ -711,7 +711,7 @@ def test_turn_anticipation_onto_a_crosswind_leg():
     # wind from the north: leg 0 upwind, leg 1 a beam reach (crosswind)
     assert leg_at(400.0 - lead - 0.01, 0.0).leg_index == 0
     out = leg_at(400.0 - lead + 0.01, 0.0)
-    assert out.leg_index == 1 and out.events == ("waypoint_reached:1",)
+    assert out.leg_index == 1 and event_names(out.events) == ("waypoint_reached:1",)
     assert out.cross_track_error == pytest.approx(lead - 0.01, abs=1e-9)   # south: starboard
     # wind from the west: leg 1 runs dead downwind (zigzag), nothing to anticipate
     assert leg_at(400.0 - lead + 0.01, 270 * DEG).leg_index == 0
@@ -818,7 +818,7 @@ def test_degenerate_inputs_stay_finite(cls):
     g.set_path([(0.0, 0.0), (0.0, 0.0), (100.0, 0.0)])
     out = g.update(nav(-5.0, 3.0, 0.0), 0.1)
     assert all_finite(out)
-    assert out.leg_index == 1 and out.events == ("waypoint_reached:1",)
+    assert out.leg_index == 1 and event_names(out.events) == ("waypoint_reached:1",)
     # boat exactly on the first waypoint, and exactly on the target
     g.set_path([(0.0, 0.0), (100.0, 0.0)])
     assert all_finite(g.update(nav(0.0, 0.0, 0.0), 0.1))
@@ -981,7 +981,7 @@ def test_baseline_runs_dead_downwind_and_steers_crosswind_directly():
     log = sail_kinematic(g, (0.0, 10.0), 0.0, math.pi)          # wind from astern
     assert log[-1][3].mission_complete
     assert {out.zone for (_, _, _, out) in log} == {"crosswind"}
-    assert not any(out.events for (_, _, _, out) in log[:-1])
+    assert not any(event_names(out.events) for (_, _, _, out) in log[:-1])
     assert all(out.tack_side == 0 for (_, _, _, out) in log)
     assert abs(log[-1][3].heading_ref) < 2 * DEG                # dead downwind
     # crosswind: pure pursuit of a point 20 m ahead on the track
@@ -999,7 +999,7 @@ def test_baseline_tacks_when_target_is_on_the_other_tack():
     target = (1000.0 * math.cos(50 * DEG), 1000.0 * math.sin(50 * DEG))
     g.set_path([(0.0, 0.0), target])
     out = g.update(nav(0.0, 0.0, -45 * DEG, wind_from=0.0), 0.1)
-    assert out.events == ("tack",)
+    assert event_names(out.events) == ("tack",)
     assert out.heading_ref == pytest.approx(45 * DEG) and out.tack_side == -1
     assert g.tacking
     # the tack completes within 10 deg of its target; then the desired heading (pad) is steered
@@ -1007,7 +1007,7 @@ def test_baseline_tacks_when_target_is_on_the_other_tack():
     assert not g.tacking
     out = g.update(nav(0.0, 0.0, 45 * DEG, wind_from=0.0), 0.1)
     assert out.heading_ref == pytest.approx(50 * DEG, abs=0.2 * DEG)
-    assert out.zone == "upwind" and out.events == ()
+    assert out.zone == "upwind" and event_names(out.events) == ()
 
 
 def test_baseline_never_tacks_from_a_board_that_closes_the_cross_track_error():
@@ -1029,7 +1029,7 @@ def test_baseline_never_tacks_from_a_board_that_closes_the_cross_track_error():
     g = BaselineGuidance(GuidanceParams())
     g.set_path([(0.0, 0.0), (1000.0, 0.0)])                     # north, wind from the north
     out = g.update(nav(100.0, 12.0, 45 * DEG, wind_from=0.0), 0.1)   # port tack, y_e = +12
-    assert out.events == ("tack",) and out.tack_side == +1
+    assert event_names(out.events) == ("tack",) and out.tack_side == +1
     assert out.heading_ref == pytest.approx(-45 * DEG)
 
 
@@ -1039,9 +1039,9 @@ def test_baseline_no_tack_below_the_minimum_speed_and_tack_timeout():
     g.set_path([(0.0, 0.0), (1000.0, 0.0)])
     slow = nav(100.0, 12.0, 45 * DEG, speed=1.0, wind_from=0.0)
     out = g.update(slow, 0.1)
-    assert out.events == () and out.heading_ref == pytest.approx(45 * DEG)   # stays on port
+    assert event_names(out.events) == () and out.heading_ref == pytest.approx(45 * DEG)   # stays on port
     out = g.update(nav(100.0, 12.0, 45 * DEG, speed=3.0, wind_from=0.0), 0.1)
-    assert out.events == ("tack",) and g.tacking
+    assert event_names(out.events) == ("tack",) and g.tacking
     # The bow never gets through the wind: after BASE_TACK_TOUT the tack is given up and the
     # boat sails close-hauled on the tack the apparent wind says it is on (still port).
     t = 0.0
@@ -1053,6 +1053,6 @@ def test_baseline_no_tack_below_the_minimum_speed_and_tack_timeout():
     assert out.heading_ref == pytest.approx(45 * DEG) and out.tack_side == -1
     # and retries only after BASE_TACK_RETRY
     out = g.update(nav(100.0, 12.0, 45 * DEG, speed=3.0, wind_from=0.0), 0.5)
-    assert out.events == ()
+    assert event_names(out.events) == ()
     out = g.update(nav(100.0, 12.0, 45 * DEG, speed=3.0, wind_from=0.0), p.baseline_tack_retry)
-    assert out.events == ("tack",)
+    assert event_names(out.events) == ("tack",)

@@ -8,7 +8,7 @@ import pytest
 from autopilot.guidance import BaselineGuidance, CompositeILOS, GuidanceParams
 from autopilot.polar import SpeedPolar
 from autopilot.seamanship import Seamanship
-from autopilot.types import NavState
+from autopilot.types import NavState, event_names
 
 DEG = math.pi / 180.0
 
@@ -79,7 +79,7 @@ def run_seamanship(s, heading, speed, seconds, dt=0.1, t0=0.0, heading_ref=None,
         t += dt
         out = s.update(t, heading, 0.0, speed, wind_from, 8.5,
                        heading if heading_ref is None else heading_ref, events)
-    return out, events, t
+    return out, list(event_names(events)), t
 
 
 def test_irons_detected_only_after_irons_time_slow_in_the_cone():
@@ -150,15 +150,15 @@ def test_composite_ilos_goes_back_to_the_old_board_after_a_failed_tack():
     out = g.update(nav(100.0, 20.0, -45 * DEG), 0.1)
     assert out.zone == "upwind" and out.tack_side == 1
     out = g.update(nav(150.0, -45.0, -45 * DEG, speed=3.5), 20.0)   # past d_c1: tack
-    assert out.events == ("tack",) and out.tack_side == -1
+    assert event_names(out.events) == ("tack",) and out.tack_side == -1
     # The bow hangs at 20 deg, never crosses: after TACK_TIMEOUT the old board (zeta = +1).
     t, out = 0.0, None
     while t < p.tack_timeout + 2:
         out = g.update(nav(150.0, -45.0, -20 * DEG, speed=2.8), 0.5)
         t += 0.5
-        if "tack_failed" in out.events:
+        if "tack_failed" in event_names(out.events):
             break
-    assert "tack_failed" in out.events
+    assert "tack_failed" in event_names(out.events)
     out = g.update(nav(150.0, -45.0, -40 * DEG, speed=2.8), 0.5)
     assert out.tack_side == 1
 
@@ -169,9 +169,9 @@ def test_first_board_of_a_leg_is_the_one_the_boat_is_on():
     g = CompositeILOS(GuidanceParams())
     g.set_path([(0.0, 0.0), (10000.0, 0.0)])
     out = g.update(nav(100.0, 60.0, 45 * DEG, speed=0.5), 0.1)
-    assert out.tack_side == -1 and out.events == ()
+    assert out.tack_side == -1 and event_names(out.events) == ()
     out = g.update(nav(100.0, 60.0, 45 * DEG, speed=4.0), 1.0)
-    assert out.events == ("tack",) and out.tack_side == 1
+    assert event_names(out.events) == ("tack",) and out.tack_side == 1
 
 
 @pytest.mark.parametrize("guidance_class", [CompositeILOS, BaselineGuidance])
@@ -183,7 +183,7 @@ def test_guidance_reports_irons_and_eases_the_sheet(guidance_class):
     seen = []
     for _ in range(int((p.irons_time + 2) / 0.1)):
         out = g.update(nav(100.0, 0.0, 10 * DEG, speed=0.1), 0.1)
-        seen += list(out.events)
+        seen += list(event_names(out.events))
     assert "irons" in seen and out.recovery == "irons" and out.sail_ease == 1.0
     assert out.heading_ref == pytest.approx(p.no_go_angle + p.irons_bear_away)
 

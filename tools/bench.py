@@ -82,7 +82,7 @@ def bench_control(steps=20000, rtf=True):
     while len(samples) < steps:
         if k % per == 0:
             t0 = clock()
-            out = core.step(sim.time_s)
+            out = core.step(sim.time_s).output
             samples.append(clock() - t0)
             sim.command(out.rudder, out.sheet)
             if core.last_guidance is not None and core.last_guidance.mission_complete:

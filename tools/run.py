@@ -134,13 +134,14 @@ def run_in_process(scenario, controller=None, seed=None, csv_path=None, progress
             if wall_timeout_s is not None and time.perf_counter() - wall0 > wall_timeout_s:
                 recorder.close()
                 raise TimeoutError(f"wall time limit of {wall_timeout_s:g} s exceeded")
-            out = core.step(t)
+            status = core.step(t)
+            out = status.output
             sim.command(*quantised_command(out, t))
-            g = core.last_guidance
-            for ev in core.events:
-                events.append((t, g.leg_index if g else 0, ev))
-            recorder.add(t, sim, core, out, sc.waypoints)
-            if core.mission_complete:
+            g = status.guidance
+            for ev in status.events:
+                events.append((t, g.leg_index if g else 0, str(ev)))
+            recorder.add(t, sim, status, sc.waypoints)
+            if status.mission_complete:
                 complete_time = t
                 break
             prog.update(t, f"leg {g.leg_index if g else '-'}")
@@ -170,10 +171,9 @@ class TimeSeries:
             self._csv = csv.writer(self._fh)
             self._csv.writerow(COLUMNS)
 
-    def add(self, t, sim, core, out, waypoints):
+    def add(self, t, sim, status, waypoints):
         s = sim.state
-        g = core.last_guidance
-        nav = core.last_nav
+        g, nav, out = status.guidance, status.nav, status.output
         leg = g.leg_index if g is not None else 0
         leg = min(leg, len(waypoints) - 2)
         xte_true = float(cross_track_error(s[0], s[1], waypoints[leg], waypoints[leg + 1]))
@@ -192,7 +192,7 @@ class TimeSeries:
             "true_wind_speed_est": nav.true_wind_speed if nav else math.nan,
             "true_wind_from_est": nav.true_wind_from if nav else math.nan,
             "lambda_gu": sig.get("lambda_gu", math.nan), "lambda_gr": sig.get("lambda_gr", math.nan),
-            "failsafe": 1 if core.failsafe_active else 0,
+            "failsafe": 1 if status.failsafe is not None else 0,
         }
         for k in self.KEEP:
             self.cols[k].append(row[k])
