@@ -15,13 +15,8 @@ from __future__ import annotations
 from typing import Optional, Protocol, runtime_checkable
 
 from autopilot.types import ControlOutput, GuidanceOutput, NavState
-
-# Keys of sensor_health().
-SENSOR_GPS = "gps"
-SENSOR_AHRS = "ahrs"
-SENSOR_ANEMOMETER = "anemometer"
-SENSOR_VEHICLE_LINK = "vehicle link"
-SENSOR_NAMES = (SENSOR_GPS, SENSOR_AHRS, SENSOR_ANEMOMETER, SENSOR_VEHICLE_LINK)
+from mavlink_bridge.gcs_encoding import (  # the sensor names of sensor_health()
+    SENSOR_AHRS, SENSOR_ANEMOMETER, SENSOR_GPS, SENSOR_NAMES, SENSOR_VEHICLE_LINK)
 
 # Values of failsafe (None when no failsafe is active).
 FAILSAFE_REASONS = ("gps", "ahrs", "wind", "vehicle link")

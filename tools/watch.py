@@ -42,7 +42,9 @@ from typing import Optional
 os.environ["MAVLINK20"] = "1"  # MAVLink 2 before pymavlink.mavutil is imported
 from pymavlink import mavutil  # noqa: E402
 
-from autopilot import gcs as gcs_side  # noqa: E402
+from mavlink_bridge import gcs_encoding  # noqa: E402
+from mavlink_bridge.gcs_server import GroundStationConfig  # noqa: E402
+from mavlink_bridge.statustext import STATUSTEXT_CHUNK_BYTES  # noqa: E402
 from autopilot.modes import mode_name  # noqa: E402
 from mavlink_bridge.dialect import sailboat as mavlink  # noqa: E402
 from mavlink_bridge.dialect.sailboat import (  # noqa: E402  (MAVLink numbers: from the dialect)
@@ -68,7 +70,7 @@ SNAPSHOT_MESSAGES = ("HEARTBEAT", "SYS_STATUS", "GLOBAL_POSITION_INT", "ATTITUDE
 """Messages a ``--once`` snapshot waits for."""
 
 STATUSTEXT_LINES = 5          # status texts kept for the view
-CHUNK_BYTES = gcs_side.STATUSTEXT_CHUNK_BYTES
+CHUNK_BYTES = STATUSTEXT_CHUNK_BYTES
 
 
 def _fmt(value: Optional[float], spec: str, unit: str = "") -> str:
@@ -90,8 +92,8 @@ class Snapshot:
     """
 
     system_id: Optional[int] = None
-    rudder_limit_deg: float = math.degrees(gcs_side.GroundStationConfig.rudder_limit_rad)
-    sheet_max_deg: float = math.degrees(gcs_side.GroundStationConfig.sheet_max_rad)
+    rudder_limit_deg: float = math.degrees(GroundStationConfig.rudder_limit_rad)
+    sheet_max_deg: float = math.degrees(GroundStationConfig.sheet_max_rad)
     mode: Optional[int] = None
     armed: Optional[bool] = None
     system_status: Optional[int] = None
@@ -150,9 +152,9 @@ class Snapshot:
     def _on_sys_status(self, msg):
         present = int(msg.onboard_control_sensors_present)
         health = int(msg.onboard_control_sensors_health)
-        names = [name for name, bits in gcs_side.SENSOR_BITS.items()
+        names = [name for name, bits in gcs_encoding.SENSOR_BITS.items()
                  if present & bits and (health & bits) != bits]
-        if present & gcs_side.CONTROL_BITS and (health & gcs_side.CONTROL_BITS) != gcs_side.CONTROL_BITS:
+        if present & gcs_encoding.CONTROL_BITS and (health & gcs_encoding.CONTROL_BITS) != gcs_encoding.CONTROL_BITS:
             names.append("control")
         self.unhealthy = tuple(names)
 
@@ -196,9 +198,9 @@ class Snapshot:
     def _on_servo_output_raw(self, msg):
         rudder_pwm, sheet_pwm = int(msg.servo1_raw), int(msg.servo3_raw)
         if rudder_pwm:
-            self.rudder_deg = gcs_side.pwm_to_rudder_norm(rudder_pwm) * self.rudder_limit_deg
+            self.rudder_deg = gcs_encoding.pwm_to_rudder_norm(rudder_pwm) * self.rudder_limit_deg
         if sheet_pwm:
-            self.sheet_deg = gcs_side.pwm_to_sheet_norm(sheet_pwm) * self.sheet_max_deg
+            self.sheet_deg = gcs_encoding.pwm_to_sheet_norm(sheet_pwm) * self.sheet_max_deg
 
     def _on_statustext(self, msg):
         raw = msg.text.encode("utf-8", "replace") if isinstance(msg.text, str) else bytes(msg.text)
@@ -282,10 +284,10 @@ def build_parser() -> argparse.ArgumentParser:
                              "report when no vehicle is heard for this long")
     parser.add_argument("--refresh", type=float, default=2.0, help="redraws per second (default 2)")
     parser.add_argument("--rudder-limit-deg", type=float,
-                        default=math.degrees(gcs_side.GroundStationConfig.rudder_limit_rad),
+                        default=math.degrees(GroundStationConfig.rudder_limit_rad),
                         help="rudder angle of PWM 1100/1900 (default 35)")
     parser.add_argument("--sheet-max-deg", type=float,
-                        default=math.degrees(gcs_side.GroundStationConfig.sheet_max_rad),
+                        default=math.degrees(GroundStationConfig.sheet_max_rad),
                         help="sheet angle of PWM 1900 (default 90)")
     parser.add_argument("--source-system", type=int, default=GCS_SYSTEM_ID,
                         help=f"this tool's system id (default {GCS_SYSTEM_ID})")
