@@ -23,13 +23,12 @@ The tacking logic (no-go angle 45 deg, tack at a cross-track error of 10 m) is i
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from autopilot.controller import _build, _check_ranges, _load_section
+from autopilot.gains_io import build_params, check_ranges, load_section
 from autopilot.guidance import GuidanceParams
 from autopilot.types import ControlOutput, GuidanceOutput, NavState
 
@@ -72,18 +71,18 @@ class BaselineControllerParams:
     @classmethod
     def from_dict(cls, values: Mapping[str, Any] | None) -> "BaselineControllerParams":
         """Build from ``{field: value}``; ``<field>_deg`` keys are in degrees. Unknown keys raise."""
-        return _build(cls, values or {})
+        return build_params(cls, values or {})
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> "BaselineControllerParams":
         """Load the ``baseline`` section of a gains file (default ``autopilot/gains.yaml``)."""
-        return cls.from_dict(_load_section(path, "baseline"))
+        return cls.from_dict(load_section(path, "baseline"))
 
     def validate(self) -> None:
         """Raise ``ValueError`` when a value is outside its documented range."""
         if not isinstance(self.heel_control, bool):
             raise ValueError("heel_control must be true or false")
-        _check_ranges(self, BASELINE_PARAMETERS)
+        check_ranges(self, BASELINE_PARAMETERS)
         if self.sail_angle_min >= self.sail_angle_max:
             raise ValueError("sail_angle_min must be below sail_angle_max")
 
