@@ -82,7 +82,7 @@ class BaselineControllerParams:
         """Raise ``ValueError`` when a value is outside its documented range."""
         if not isinstance(self.heel_control, bool):
             raise ValueError("heel_control must be true or false")
-        check_ranges(self, BASELINE_PARAMETERS)
+        check_ranges(self, BASELINE_PARAMETERS + BASELINE_FIXED)
         if self.sail_angle_min >= self.sail_angle_max:
             raise ValueError("sail_angle_min must be below sail_angle_max")
 
@@ -107,8 +107,9 @@ BASELINE_PARAMETERS: tuple = (
     ("ATC_STR_RAT_I", "steer_rate_i", "1/rad", 1.0, 0.0, 50.0),
     ("ATC_STR_RAT_IMAX", "steer_rate_imax", "-", 1.0, 0.0, 1.0),
     ("ATC_STR_RAT_D", "steer_rate_d", "s^2/rad", 1.0, 0.0, 10.0),
-    ("BASE_RUD_MAX", "rudder_max", "deg", _D, 1.0, 90.0),
 )
+#: Checked alike, not a vehicle parameter: the rudder end stop (the core's SERVO_RUD_MAX).
+BASELINE_FIXED: tuple = (("rudder_max", "rudder_max", "deg", _D, 1.0, 90.0),)
 BASELINE_PARAMETER_NAMES: dict = {row[0]: (row[1], row[3]) for row in BASELINE_PARAMETERS}
 """name -> (field, scale): field value = protocol value * scale."""
 

@@ -315,7 +315,7 @@ class PaperControllerParams:
 
     def validate(self) -> None:
         """Raise ``ValueError`` when a value is outside its documented range."""
-        check_ranges(self, PAPER_PARAMETERS)
+        check_ranges(self, PAPER_PARAMETERS + PAPER_FIXED)
         if self.fuzzy_layout not in ("envelope", "diagonal"):
             raise ValueError(f"fuzzy_layout must be 'envelope' or 'diagonal', got "
                              f"{self.fuzzy_layout!r}")
@@ -330,7 +330,6 @@ class PaperControllerParams:
 # enumeration (0 = max_drive, 1 = paper_literal).
 _D = math.pi / 180.0
 PAPER_PARAMETERS: tuple = (
-    ("FDSC_SPD_MODE", "speed_regime", "enum", 1.0, 0.0, 1.0),
     ("FDSC_KR", "k_r", "1/s", 1.0, 0.01, 5.0),
     ("FDSC_ELL_DEG", "ell", "deg", _D, 1.0, 80.0),
     ("FDSC_AU_MARGIN", "alpha_u_margin", "m/s", 1.0, 0.0, 10.0),
@@ -347,17 +346,12 @@ PAPER_PARAMETERS: tuple = (
     ("FDSC_KRN", "k_rn", "1/s", 1.0, 0.0, 20.0),
     ("FDSC_XE_W", "along_track_weight", "N/m", 1.0, 0.0, 1e6),
     ("FDSC_PSIE_W", "heading_weight", "N m/rad", 1.0, 0.0, 1e7),
-    ("FDSC_MASS_U", "mass_surge", "kg", 1.0, 100.0, 1e7),
-    ("FDSC_MASS_R", "inertia_yaw", "kg m^2", 1.0, 100.0, 1e8),
-    ("FDSC_GU0", "sail_gain_nominal", "N", 1.0, 1.0, 1e7),
-    ("FDSC_GR0", "rudder_gain_nominal", "N m", 1.0, 1.0, 1e8),
     ("FDSC_GAM_U", "gamma_u", "-", 1.0, 0.0, 100.0),
     ("FDSC_GAM_R", "gamma_r", "-", 1.0, 0.0, 100.0),
     ("FDSC_SIG_U", "sigma_u", "-", 1.0, 0.0, 100.0),
     ("FDSC_SIG_R", "sigma_r", "-", 1.0, 0.0, 100.0),
     ("FDSC_LAM_MIN", "lambda_min_ratio", "-", 1.0, 0.001, 1.0),
     ("FDSC_LAM_MAX", "lambda_max_ratio", "-", 1.0, 1.0, 1000.0),
-    ("FDSC_RUD_MAX", "rudder_max", "deg", _D, 1.0, 90.0),
     ("FDSC_SHEET_MAX", "sheet_max", "deg", _D, 1.0, 90.0),
     ("FDSC_LIFT_BLND", "lift_blend", "-", 1.0, 0.0, 1.0),
     ("FDSC_G_TAU", "gain_filter_tau", "s", 1.0, 0.0, 120.0),
@@ -369,9 +363,20 @@ PAPER_PARAMETERS: tuple = (
     ("FDSC_U_TAU", "surge_filter_tau", "s", 1.0, 0.0, 30.0),
     ("FDSC_R_TAU", "yaw_rate_filter_tau", "s", 1.0, 0.0, 10.0),
 )
+#: Not vehicle parameters, but checked alike: the boat's nominal model of (30), (40) (model
+#: constants), the speed regime (a research switch), the rudder end stop (the core's one
+#: rudder limit, SERVO_RUD_MAX, is passed in).
+PAPER_FIXED: tuple = (
+    ("speed_regime", "speed_regime", "enum", 1.0, 0.0, 1.0),
+    ("mass_surge", "mass_surge", "kg", 1.0, 100.0, 1e7),
+    ("inertia_yaw", "inertia_yaw", "kg m^2", 1.0, 100.0, 1e8),
+    ("sail_gain_nominal", "sail_gain_nominal", "N", 1.0, 1.0, 1e7),
+    ("rudder_gain_nominal", "rudder_gain_nominal", "N m", 1.0, 1.0, 1e8),
+    ("rudder_max", "rudder_max", "deg", _D, 1.0, 90.0),
+)
 #: Fields that choose a variant of the method for studies (ablations), set in gains files and
 #: scenarios, not exposed to the ground station as vehicle parameters.
-RESEARCH_SWITCHES = ("fuzzy_enabled", "fuzzy_layout", "online_gains")
+RESEARCH_SWITCHES = ("fuzzy_enabled", "fuzzy_layout", "online_gains", "speed_regime")
 PAPER_PARAMETER_NAMES: dict = {row[0]: (row[1], row[3]) for row in PAPER_PARAMETERS}
 """name -> (field, scale): field value = protocol value * scale."""
 

@@ -88,7 +88,7 @@ class CoreConfig:
     default_speed_mps: float = 4.0                  # set speed before any DO_CHANGE_SPEED, m/s
     loiter_radius_m: float = 30.0                   # LOITER: stay within this distance, m
     manual_timeout_s: float = 1.0                   # MANUAL: inputs older than this are dropped
-    rudder_max_rad: float = math.radians(35.0)      # MANUAL: full-scale rudder input
+    rudder_max_rad: float = math.radians(35.0)      # the rudder limit (SERVO_RUD_MAX), rad
     sheet_max_rad: float = math.radians(90.0)       # MANUAL: full-scale sheet input
     #: Anemometer fallback: longest age of the held true-wind estimate the core still sails on
     #: when the apparent wind is stale (GPS and AHRS fresh), s, [0, 600], default 60; 0 = no
@@ -114,7 +114,8 @@ class AutopilotCore:
         self.config = config
         self.navigation = NavigationEstimator(config.home_lat_deg, config.home_lon_deg,
                                               config.navigation or None)
-        self.guidance, self.controller = self._build(config.guidance, config.gains)
+        self.guidance, self.controller = self._build(config.guidance, config.gains,
+                                                     config.rudder_max_rad)
         self._mode = Mode.HOLD
         self._armed = False
         self._failsafe_reason: str | None = None
@@ -136,8 +137,12 @@ class AutopilotCore:
         self._speed_override = None           # DO_CHANGE_SPEED command, m/s
         self._last_step_time: float | None = None
 
-    def _build(self, guidance, gains):
+    def _build(self, guidance, gains, rudder_max_rad):
         guidance_params = GuidanceParams.from_dict(guidance or {})
+        gains = dict(gains or {})
+        if "rudder_max" not in gains and "rudder_max_deg" not in gains:
+            # One rudder limit (SERVO_RUD_MAX): the controllers saturate where the core clips.
+            gains["rudder_max"] = rudder_max_rad
         if self.config.controller == "paper":
             # One source for k_x, theta_max and vartheta_max: the controller reads the guidance's.
             return (CompositeILOS(guidance_params),
@@ -156,10 +161,11 @@ class AutopilotCore:
         ValueError
             If the combination is invalid; nothing changes then.
         """
-        new_guidance, new_controller = self._build(guidance, gains)
         for key in core_values:
             if not hasattr(self.config, key):
                 raise ValueError(f"unknown core setting {key!r}")
+        new_guidance, new_controller = self._build(
+            guidance, gains, core_values.get("rudder_max_rad", self.config.rudder_max_rad))
         self.config.guidance, self.config.gains = guidance or {}, gains or {}
         for key, value in core_values.items():
             setattr(self.config, key, value)

@@ -9,34 +9,42 @@ markdown table of ``docs/parameters.md``.
 """
 from __future__ import annotations
 
+import math
 import sys
 
 from autopilot import baseline as baseline_mod
 from autopilot import controller as controller_mod
 from autopilot import guidance as guidance_mod
+from autopilot.core import CoreConfig
+from autopilot.navigation import NavigationConfig
 from autopilot.parameters import ParamDef, markdown_table
 
+_CORE = CoreConfig(0.0, 0.0)
+_NAV = NavigationConfig()
+
 #: The autopilot's own parameters: (name, default, min, max, unit, description, reboot_required).
+#: The defaults are the configuration's (CoreConfig, NavigationConfig), not repeated here.
 CORE_PARAMETERS = (
-    ("WP_SPEED", 4.0, 0.1, 20.0, "m/s",
+    ("WP_SPEED", _CORE.default_speed_mps, 0.1, 20.0, "m/s",
      "set speed u_d* before any DO_CHANGE_SPEED mission item", False),
-    ("LOIT_RADIUS", 30.0, 5.0, 1000.0, "m",
+    ("LOIT_RADIUS", _CORE.loiter_radius_m, 5.0, 1000.0, "m",
      "LOITER: stay within this distance of the loiter point (hold inside half of it)", False),
-    ("MANUAL_TIMEOUT", 1.0, 0.1, 10.0, "s",
+    ("MANUAL_TIMEOUT", _CORE.manual_timeout_s, 0.1, 10.0, "s",
      "MANUAL: inputs older than this are dropped (rudder centred, sail eased)", False),
-    ("FS_GPS_TIMEOUT", 1.0, 0.1, 60.0, "s",
+    ("FS_GPS_TIMEOUT", _NAV.gps_timeout_s, 0.1, 60.0, "s",
      "failsafe when the GPS fix is older than this", True),
-    ("FS_AHRS_TIMEOUT", 0.5, 0.1, 60.0, "s",
+    ("FS_AHRS_TIMEOUT", _NAV.ahrs_timeout_s, 0.1, 60.0, "s",
      "failsafe when the attitude is older than this", True),
-    ("FS_WIND_TIMEOUT", 2.0, 0.1, 60.0, "s",
+    ("FS_WIND_TIMEOUT", _NAV.wind_timeout_s, 0.1, 60.0, "s",
      "the apparent wind is stale when older than this (then the wind fallback below)", True),
-    ("FS_WIND_HOLD", 60.0, 0.0, 600.0, "s",
+    ("FS_WIND_HOLD", _CORE.wind_fallback_s, 0.0, 600.0, "s",
      "anemometer fallback: sail on the last true-wind estimate while it is at most this old, "
      "then fail safe; 0: fail safe as soon as the apparent wind is stale", False),
-    ("SERVO_RUD_MAX", 35.0, 5.0, 35.0, "deg",
-     "rudder limit: every rudder command is clipped to +-this; MANUAL full scale. (The vehicle "
-     "link's normalisation stays at the contract's 35 deg.)", False),
-    ("SERVO_SHEET_MAX", 90.0, 10.0, 90.0, "deg",
+    ("SERVO_RUD_MAX", math.degrees(_CORE.rudder_max_rad), 5.0, 35.0, "deg",
+     "the rudder limit: both controllers saturate at it, every rudder command is clipped to "
+     "+-this; MANUAL full scale. (The vehicle link's normalisation stays at the contract's "
+     "35 deg.)", False),
+    ("SERVO_SHEET_MAX", math.degrees(_CORE.sheet_max_rad), 10.0, 90.0, "deg",
      "sheet limit (fully eased): every sheet command is clipped to [0, this]; MANUAL full scale",
      False),
 )

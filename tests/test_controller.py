@@ -393,11 +393,15 @@ def test_from_dict_converts_degrees_and_rejects_unknown_keys():
 
 
 def test_parameter_tables_cover_every_tunable_with_valid_defaults():
-    for table, cls in ((PAPER_PARAMETERS, PaperControllerParams),
-                       (BASELINE_PARAMETERS, BaselineControllerParams)):
-        # Research switches (which variant of the method runs) are not vehicle parameters.
+    from autopilot.baseline import BASELINE_FIXED
+    from autopilot.controller import PAPER_FIXED
+    for table, fixed, cls in ((PAPER_PARAMETERS, PAPER_FIXED, PaperControllerParams),
+                              (BASELINE_PARAMETERS, BASELINE_FIXED, BaselineControllerParams)):
+        # Research switches (which variant of the method runs), model constants and the rudder
+        # end stop (the core's SERVO_RUD_MAX) are not vehicle parameters; every other field is.
         fields = {f.name for f in dataclasses.fields(cls)} - {"lift"} - set(RESEARCH_SWITCHES)
-        assert {row[1] for row in table} == fields
+        assert {row[1] for row in table} == fields - {row[1] for row in fixed}
+        assert "rudder_max" in {row[1] for row in fixed}
         names = [row[0] for row in table]
         assert len(set(names)) == len(names)
         for row in parameter_table(cls(), table):
