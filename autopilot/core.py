@@ -32,8 +32,11 @@ import math
 from dataclasses import dataclass, field, replace
 
 from autopilot.baseline import BaselineController, BaselineControllerParams
-from autopilot.controller import PaperController, PaperControllerParams
-from autopilot.guidance import BaselineGuidance, CompositeILOS, GuidanceParams
+from autopilot.controller import PaperControllerParams
+from autopilot.paper_controller import PaperController
+from autopilot.baseline_guidance import BaselineGuidance
+from autopilot.guidance import GuidanceParams
+from autopilot.ilos import CompositeILOS
 from autopilot.mission_plan import WAYPOINT, MissionRunner, PlanItem
 from autopilot.modes import Mode
 from autopilot.navigation import NavigationEstimator

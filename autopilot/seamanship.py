@@ -9,7 +9,7 @@ eases the sheet, lets the bow fall off on the side it is already on (no tack), b
 reach, then comes back to the course. This module does that, and decides when a tack has the way
 on it needs, from the boat's polar rather than a fixed speed.
 
-:class:`Seamanship` is owned by the guidance (``autopilot.guidance._GuidanceBase``). Each period
+:class:`Seamanship` is owned by the guidance (``autopilot.guidance_base.GuidanceBase``). Each period
 it sees the navigation state and the guidance law's heading, and returns the heading to sail and a
 sheet ease fraction for the controller (``GuidanceOutput.sail_ease``):
 

@@ -1,0 +1,270 @@
+"""The paper's composite ILOS guidance (Zhang et al., Eqs. 14-27, 31, 35): crosswind ILOS with
+sideslip compensation, upwind and downwind zigzags (docs/guidance.md)."""
+from __future__ import annotations
+
+import math
+
+from autopilot.guidance import (classify_leg_zone, schmitt_tack_side, true_wind_toward,
+                                upwind_heading)
+from autopilot.guidance_base import GuidanceBase
+from autopilot.path import wrap_angle
+from autopilot.types import GYBE, TACK, GuidanceOutput, NavState
+
+
+# ---------------------------------------------------------------------------------------------
+# Composite ILOS (the paper)
+# ---------------------------------------------------------------------------------------------
+class CompositeILOS(GuidanceBase):
+    """The paper's composite ILOS guidance: crosswind ILOS, upwind and downwind zigzags.
+
+    Parameters
+    ----------
+    params : GuidanceParams, optional
+        Defaults are the paper's (52).
+
+    Notes
+    -----
+    Per leg: the zone is classified from the leg's path angle against the (slowly filtered) true
+    wind, with hysteresis (notes 1, 9); on entering a leg the ILOS integral y_int is reset and zeta
+    is initialised (note 11). Per update (time k):
+
+    * crosswind: psi_d = psi_r - atan((y_e + sigma y_int)/Delta) - beta_s (18), (20); then
+      y_int += dt Delta y_e / ((y_e + sigma y_int)^2 + Delta^2) (19), explicit Euler (the rate is
+      bounded by |y_e|/Delta, well inside stability at any control period). y_int integrates only
+      on crosswind stretches (it is meaningless while zigzagging).
+    * upwind: zeta from the Schmitt trigger (24) with d_c1 on the cross-track error predicted
+      ``maneuver_lead_time`` ahead, at most one flip per ``min_maneuver_interval`` and none below
+      ``tack_min_speed``; psi_d = wrap(psi_tw + pi) - zeta theta (25) without its -beta_s term
+      (``cone_on_heading``), theta = theta_max except for the board on the leg's side of the wind
+      when the leg lies within ``zigzag_min_crossing`` of the cone edge or in the hysteresis band
+      beyond it.
+    * downwind: the same with d_c2, psi_d = psi_tw - zeta vartheta (27).
+
+    With ``cone_on_heading`` off, beta_s in (25)/(27) makes the COURSE over ground sit at theta_max
+    (vartheta_max) off the wind, as the paper writes it; the heading is then pinched by the
+    leeway (8-13 deg close-hauled on this yacht), which stalls it. Legs are left early before a
+    turn onto a crosswind leg (``turn_rate``); beta_s is low-passed (``sideslip_time_constant``).
+    """
+
+    def _reset_law_state(self) -> None:
+        self._zone: str | None = None       # zone held on the active leg (None: not yet decided)
+        self._zone_from_wind = False        # the held zone was decided with a trusted wind
+        self._zeta = 0                      # zeta of (24)/(26); 0 = not initialised on this leg
+        self._y_int = 0.0                   # y_int of (19), m
+        self._clamp_side = [0, 0]           # side of the no-go / dead-run clamp (+-1, 0 = off)
+        self._last_maneuver_time = -math.inf   # s, guidance time of the last tack or gybe
+        self._tacks = 0
+        self._gybes = 0
+
+    @property
+    def integral_state(self) -> float:
+        """y_int of Eq. (19), m."""
+        return self._y_int
+
+    @property
+    def zone(self) -> str | None:
+        """The zone held on the active leg (None before the first update)."""
+        return self._zone
+
+    @property
+    def maneuver_counts(self) -> tuple[int, int]:
+        """(tacks, gybes) since the last set_path or reset."""
+        return self._tacks, self._gybes
+
+    def update(self, nav: NavState, dt: float) -> GuidanceOutput:
+        """One guidance period.
+
+        Parameters
+        ----------
+        nav : NavState
+            The navigation estimate; position and heading must be finite.
+        dt : float
+            Time since the previous update, s, >= 0 (0: evaluate without integrating).
+
+        Returns
+        -------
+        GuidanceOutput
+        """
+        p = self.params
+        speed, beta, events, switched = self._begin(nav, dt)
+        self._board_wind_speed(nav, dt)
+        first = self._zone is None
+        if switched:
+            # New leg: zone decided afresh, zeta re-initialised, ILOS integral reset.
+            self._zone = None
+            self._zone_from_wind = False
+            self._zeta = 0
+            self._y_int = 0.0
+            self._clamp_side = [0, 0]
+        path = self._path
+        leg = path.leg
+        psi_r = leg.path_angle
+        y_e = path.cross_track_error
+
+        # Zone of the leg (notes 1, 9), on the slowly filtered wind.
+        previous = self._zone
+        if self._wind_zone.valid:
+            zone = classify_leg_zone(psi_r, true_wind_toward(self._wind_zone.direction),
+                                     *self._zone_cones(), p.zone_margin,
+                                     previous if self._zone_from_wind else None)
+            self._zone_from_wind = True
+        else:
+            zone = previous if previous is not None else "crosswind"
+        zone_changed = zone != previous
+        if zone_changed:
+            self._zeta = 0
+        self._zone = zone
+
+        discontinuity = first or switched or zone_changed
+        psi_tw = self._psi_tw(nav)
+        if zone == "crosswind":
+            heading_ref = self._crosswind_heading(nav, psi_r, y_e, beta, psi_tw, speed, dt)
+            tack_side = 0
+        else:
+            upwind = zone == "upwind"
+            wind_axis = upwind_heading(psi_tw) if upwind else psi_tw
+            # Board angle: the paper's cone, or the polar's best VMG angle where it is wider
+            # (SAIL_VMG_BOARDS, not in the paper): in light air this yacht makes its best VMG at
+            # 50-55 deg off the wind, with 35 % more speed than at 45 deg, which also carries it
+            # through its tacks.
+            tws = self._board_tws
+            cone = (self.seamanship.upwind_board_angle(tws) if upwind
+                    else self.seamanship.downwind_board_angle(tws))
+            distance = p.tack_distance if upwind else p.gybe_distance
+            # Board half angles: the paper's cone; the board on the leg's side of the wind axis
+            # (zeta = near) is widened only where the leg lies within zigzag_min_crossing of the
+            # cone edge, or beyond it inside the hysteresis band, so that it still crosses the path.
+            off_axis = wrap_angle(psi_r - wind_axis)
+            near = -1 if off_axis > 0.0 else 1
+            near_half = (max(cone, abs(off_axis) + p.zigzag_min_crossing) if off_axis != 0.0
+                         else cone)
+            half_plus = near_half if near == 1 else cone        # half angle of the zeta = +1 board
+            half_minus = near_half if near == -1 else cone      # and of the zeta = -1 board
+            # beta_s in (25)/(27) only in the printed course form (cone_on_heading off).
+            leeway = 0.0 if p.cone_on_heading else beta
+            zeta = self._zeta
+            if zeta == 0:
+                zeta = self._initial_zeta(y_e, nav.heading, wind_axis, half_plus, half_minus,
+                                          leeway)
+                discontinuity = True
+            else:
+                # (24) / (26) on the cross-track error predicted maneuver_lead_time ahead
+                # (deviation, TACK_LEAD): the boat keeps moving out while it turns.
+                predicted = y_e + p.maneuver_lead_time * self._lateral_rate(nav, psi_r, speed,
+                                                                            beta)
+                candidate = schmitt_tack_side(predicted, distance, zeta)
+                since_last = self._time - self._last_maneuver_time
+                # A due tack also waits until the boat is fast enough to carry it through.
+                if (candidate != zeta and since_last >= p.min_maneuver_interval
+                        and (not upwind or self._may_tack)
+                        and not self.seamanship.recovering):
+                    zeta = candidate
+                    self._last_maneuver_time = self._time
+                    discontinuity = True
+                    if upwind:
+                        self._tacks += 1
+                        events.append(TACK)
+                        # On board zeta the bow sits at -zeta theta off the wind axis (25).
+                        self.seamanship.tack_started(self._time, -zeta)
+                    else:
+                        self._gybes += 1
+                        events.append(GYBE)
+            self._zeta = zeta
+            # (25): psi_d = wrap(psi_tw + pi) - zeta theta - beta_s
+            # (27): psi_d = psi_tw - zeta vartheta - beta_s
+            # Deviation (SAIL_CONE_HDG, default): without the -beta_s term, so that the HEADING,
+            # which sets the apparent wind over the bow, sits theta (vartheta) off the wind axis;
+            # the course then lies the leeway further off, which widens the boards slightly.
+            heading_ref = wrap_angle(wind_axis - zeta * (half_plus if zeta == 1 else half_minus)
+                                     - leeway)
+            tack_side = zeta
+        heading_ref, _, changed = self._supervise(nav, heading_ref, speed, events)
+        if self.seamanship.tack_failed and zone == "upwind" and self._zeta != 0:
+            # The tack did not come through (timeout, or irons on the way): back to the old board;
+            # the next tack waits min_maneuver_interval and the tack speed again.
+            self._zeta = -self._zeta
+            self._last_maneuver_time = self._time
+        self._rate.update(heading_ref, dt, discontinuity or changed)
+        return self._output(heading_ref, zone, tack_side, events, psi_tw)
+
+    def _crosswind_heading(self, nav: NavState, psi_r: float, y_e: float, beta: float,
+                           psi_tw: float, speed: float, dt: float) -> float:
+        p = self.params
+        delta, sigma = p.lookahead_distance, p.integral_gain
+        shifted = y_e + sigma * self._y_int
+        course = psi_r - math.atan(shifted / delta)                     # (18) without beta_s
+        # (19): dy_int/dt = Delta y_e / ((y_e + sigma y_int)^2 + Delta^2)
+        self._y_int += dt * delta * y_e / (shifted * shifted + delta * delta)
+        heading_ref = wrap_angle(course - beta)                          # (18), (20)
+        if not (p.ilos_no_go_clamp and self._wind_heading.valid):
+            return heading_ref
+        # Not in the paper (ILOS_NOGO_CLAMP): never steer closer to the wind than theta_max, nor
+        # closer to the dead run than vartheta_max, or than the leg itself where the leg lies
+        # inside a cone (only in the hysteresis band). With cone_on_heading (default) the clamp
+        # acts on the heading psi_d = course - beta_s, as the zigzag boards do; otherwise on the
+        # course, as the paper's cones are written. The side of the cone is the side of the ILOS
+        # COURSE (where the boat wants to go), held with a zone_margin hysteresis: a heading-based
+        # side would flip with the sideslip when the course lies near the axis.
+        upwind = upwind_heading(psi_tw)
+        for index, (axis, cone) in enumerate(((upwind, p.no_go_angle),
+                                              (psi_tw, p.dead_run_angle))):
+            limit = min(cone, abs(wrap_angle(psi_r - axis)))
+            clamped = heading_ref if p.cone_on_heading else course
+            if abs(wrap_angle(clamped - axis)) >= limit:
+                self._clamp_side[index] = 0
+                continue
+            off_course = wrap_angle(course - axis)
+            side = self._clamp_side[index]
+            if side == 0 or (side * off_course < 0.0 and abs(off_course) > p.zone_margin):
+                side = -1 if off_course < 0.0 else 1
+            self._clamp_side[index] = side
+            edge = wrap_angle(axis + side * limit)
+            heading_ref = edge if p.cone_on_heading else wrap_angle(edge - beta)
+        # No tack below tack_min_speed (not in the paper): if reaching heading_ref turns the bow
+        # through the wind and the boat is too slow to carry it through, stay close-hauled on the
+        # current tack until it has the speed (in-irons prevention, as a helmsman would).
+        heading_off = wrap_angle(nav.heading - upwind)
+        ref_off = wrap_angle(heading_ref - upwind)
+        through_wind = heading_off * ref_off < 0.0 and abs(heading_off) + abs(ref_off) < math.pi
+        if through_wind and not self._may_tack:
+            limit = min(p.no_go_angle, abs(wrap_angle(psi_r - upwind)))
+            heading_ref = wrap_angle(upwind + (-limit if heading_off < 0.0 else limit))
+        return heading_ref
+
+    @staticmethod
+    def _lateral_rate(nav: NavState, psi_r: float, speed: float, beta: float) -> float:
+        """dy_e/dt, m/s: the over-ground velocity across the path, Eq. (14) differentiated.
+
+        From the GPS speed and course when finite, else from U and psi + beta_s (Eq. 16).
+        """
+        if math.isfinite(nav.sog) and math.isfinite(nav.cog):
+            return nav.sog * math.sin(nav.cog - psi_r)
+        return speed * math.sin(nav.heading + beta - psi_r)
+
+    def _initial_zeta(self, y_e: float, heading: float, wind_axis: float, half_plus: float,
+                      half_minus: float, beta: float) -> int:
+        """zeta on entering a zigzag leg (note 11): the board the boat is on.
+
+        The board nearer the current heading, so that no tack is spent on entering the leg (a tack
+        needs way on, and the boat may have none yet). If that board opens |y_e| beyond d_c the
+        Schmitt trigger (24) tacks as soon as the boat has the speed for it. (The first version
+        took zeta = sgn(y_e) more than 5 m off the path, which at a start head to wind, or on the
+        other board, asked for a tack with no way on.)
+        """
+        plus = abs(wrap_angle(heading - (wind_axis - half_plus - beta)))
+        minus = abs(wrap_angle(heading - (wind_axis + half_minus - beta)))
+        return 1 if plus <= minus else -1
+
+    def diagnostics(self) -> dict:
+        """Internal state for logs: eta, y_int, zeta, filtered wind directions (FROM, rad)."""
+        path = self._path
+        return {
+            "eta": path.eta if path is not None else math.nan,
+            "y_int": self._y_int,
+            "zeta": float(self._zeta),
+            "wind_from_zone": self._wind_zone.direction if self._wind_zone.valid else math.nan,
+            "wind_from_heading": (self._wind_heading.direction if self._wind_heading.valid
+                                  else math.nan),
+            "tacks": float(self._tacks),
+            "gybes": float(self._gybes),
+        }
