@@ -52,8 +52,9 @@ from pymavlink import mavutil  # noqa: E402
 from mavlink_bridge.mission import (  # noqa: E402
     GLOBAL_FRAMES, INT32_MAX, INT32_MIN, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL,
     POSITIONAL_COMMANDS, HomePosition, MissionItem, MissionItemError, validate_item)
-from mavlink_bridge.mission_protocol import (  # noqa: E402
-    CommandRefused, MissionClient, MissionError, MissionRefused, ProtocolTimeouts)
+from mavlink_bridge.mission_client import (  # noqa: E402
+    CommandRefused, MissionClient, MissionError, MissionRefused)
+from mavlink_bridge.mission_protocol import ProtocolTimeouts  # noqa: E402
 from tools import plan as planfile  # noqa: E402
 from tools import waypoints as wpl  # noqa: E402
 from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source

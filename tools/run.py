@@ -377,7 +377,7 @@ def run_processes(scenario, controller=None, seed=None, json_path=None, clock="l
     from pymavlink import mavutil
 
     from mavlink_bridge.dialect import sailboat as mavlink
-    from mavlink_bridge.mission_protocol import MissionClient
+    from mavlink_bridge.mission_client import MissionClient
     from tools.hil import ManagedProcess, free_udp_port, python_module
     from tools.mission import load_mission_file
     from tools.scenario import export_waypoints
