@@ -26,9 +26,11 @@ from mavlink_bridge.dialect import sailboat as mavlink
 from mavlink_bridge.gcs_encoding import (
     CONTROL_BITS, FAILSAFE_BITS, SENSOR_BITS, pwm_to_rudder_norm, pwm_to_sheet_norm,
     rudder_to_pwm, sheet_to_pwm)
+from mavlink_bridge.gcs_common import GroundStationConfig
 from mavlink_bridge.gcs_server import (MSG_AUTOPILOT_VERSION, MSG_MESSAGE_INTERVAL,
-                                       GroundStationConfig, GroundStationProtocol)
-from mavlink_bridge.signing import SigningKey, key_from_passphrase, load_signing_key
+                                       GroundStationProtocol)
+from mavlink_bridge.signing import (SigningKey, key_from_passphrase, load_signing_key,
+                                    signing_timestamp)
 from mavlink_bridge.statustext import STATUSTEXT_CHUNK_BYTES, split_statustext
 
 MSG_SET_MODE = mavlink.MAVLINK_MSG_ID_SET_MODE
@@ -41,7 +43,7 @@ __all__ = [
     "MSG_SYS_STATUS", "MSG_SYSTEM_TIME", "MSG_VFR_HUD", "MSG_WIND", "MSG_WIND_COV",
     "SENSOR_BITS", "STATUSTEXT_CHUNK_BYTES", "STREAM_NAMES", "SigningKey", "build_ground_station",
     "decode_set_mode", "key_from_passphrase", "load_signing_key", "pwm_to_rudder_norm",
-    "pwm_to_sheet_norm", "rudder_to_pwm", "sheet_to_pwm", "split_statustext",
+    "pwm_to_sheet_norm", "rudder_to_pwm", "sheet_to_pwm", "signing_timestamp", "split_statustext",
 ]
 
 
@@ -138,22 +140,3 @@ def build_ground_station(vehicle, urls: Sequence[str], *, mission_store=None,
     server.append(gcs)
     return gcs
 
-
-__all__ = [
-    "CONTROL_BITS",
-    "DATA_STREAM_GROUPS",
-    "DEFAULT_RATES_HZ",
-    "GroundStationConfig",
-    "GroundStationServer",
-    "SENSOR_BITS",
-    "SigningKey",
-    "build_ground_station",
-    "key_from_passphrase",
-    "load_signing_key",
-    "pwm_to_rudder_norm",
-    "pwm_to_sheet_norm",
-    "rudder_to_pwm",
-    "sheet_to_pwm",
-    "signing_timestamp",
-    "split_statustext",
-]

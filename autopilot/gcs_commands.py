@@ -18,7 +18,8 @@ from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is
     MAV_RESULT_DENIED, MAV_RESULT_FAILED, MAV_RESULT_TEMPORARILY_REJECTED, MAV_SEVERITY_WARNING)
 from mavlink_bridge.gcs_encoding import (RC_IGNORE, RC_PWM_VALID, RC_RELEASE, RUDDER_NEUTRAL,
                                          SHEET_NEUTRAL, pwm_to_rudder_norm, pwm_to_sheet_norm)
-from mavlink_bridge.gcs_server import UINT16_MAX, Context, integer_param, is_unset, Refused
+from mavlink_bridge.gcs_common import Context, Refused, integer_param, is_unset
+from mavlink_bridge.gcs_server import UINT16_MAX
 from mavlink_bridge.modes import decode_set_mode as _decode_mode_request
 
 _MAV_RESULT_MAX = mavlink.MAV_RESULT_ENUM_END - 1   # the highest MAV_RESULT value

@@ -38,14 +38,14 @@ from autopilot.modes import Mode
 from autopilot.parameters import ParameterStore
 from autopilot.tunables import core_configuration, parameter_definitions
 from autopilot.types import EventKind
+from autopilot.vehicle_adapter import VehicleAdapter
 from mavlink_bridge import links as mlinks
 from mavlink_bridge import vehicle_link as vl
+from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
+    MAV_AUTOPILOT_GENERIC, MAV_MODE_FLAG_SAFETY_ARMED, MAV_TYPE_SURFACE_BOAT)
 from mavlink_bridge.mission import MissionStore
 from navlib.geodesy import geodetic_to_ned
 from navlib.persistence import atomic_write_text
-from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
-    MAV_TYPE_SURFACE_BOAT, MAV_AUTOPILOT_GENERIC, MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED,
-    MAV_RESULT_FAILED, MAV_RESULT_TEMPORARILY_REJECTED, MAV_MODE_FLAG_SAFETY_ARMED)
 
 #: Real time: heartbeats, ground-station traffic and link checks are not started when the next
 #: control step is due within this, s, so that they never delay it (jitter).
@@ -203,7 +203,7 @@ class LoopStats:
         return out
 
 
-class AutopilotProcess:
+class AutopilotProcess(VehicleAdapter):
     """The loop. See the module docstring."""
 
     def __init__(self, args, log=sys.stderr):
@@ -338,95 +338,6 @@ class AutopilotProcess:
         print(f"autopilot: {text}", file=self.log, flush=True)
         if self.gcs is not None:
             self.gcs.statustext(severity, text)
-
-    # --- the vehicle-object interface used by autopilot/gcs.py (docs/architecture.md) -------
-    @property
-    def mode(self):
-        return int(self.core.mode)
-
-    @property
-    def armed(self):
-        return self.core.armed
-
-    @property
-    def nav(self):
-        return self.core.last_nav
-
-    @property
-    def guidance(self):
-        return self.core.last_guidance
-
-    @property
-    def output(self):
-        return self.core.last_output
-
-    @property
-    def failsafe(self):
-        if self.vehicle_lost is not None:
-            return "vehicle link"
-        return self.core.failsafe_reason
-
-    def boot_time_s(self):
-        return time.monotonic() - self.t0
-
-    def sensor_health(self):
-        nav = self.core.last_nav
-        def h(age, limit):
-            return (math.isfinite(age), math.isfinite(age) and age <= limit)
-        if nav is None:
-            return {k: (False, False) for k in ("gps", "ahrs", "anemometer", "vehicle link")}
-        return {"gps": h(nav.gps_age_s, vl.GPS_STALE_S), "ahrs": h(nav.ahrs_age_s, vl.ATTITUDE_STALE_S),
-                "anemometer": h(nav.wind_age_s, vl.WIND_STALE_S),
-                "vehicle link": (self.vehicle.has_peer,
-                                 self.vehicle_lost is None)}
-
-    def request_mode(self, mode):
-        if not self.core.set_mode(mode):
-            return MAV_RESULT_FAILED  # an unsupported mode: ArduPilot answers FAILED
-        self._save_state()
-        self.say(f"mode {Mode(self.core.mode).name}")
-        return MAV_RESULT_ACCEPTED
-
-    def request_arm(self, arm, force=False):
-        if arm and self.home is None and not force:
-            return MAV_RESULT_TEMPORARILY_REJECTED  # until home (first GPS fix) is known
-        self.core.arm(bool(arm))
-        self._save_state()
-        self.say("armed" if arm else "disarmed")
-        return MAV_RESULT_ACCEPTED
-
-    def start_mission(self, first=0, last=0):
-        if not self.mission_store.items:
-            return MAV_RESULT_DENIED  # no mission
-        if first:
-            self.set_mission_current(first)
-        self.core.arm(True)
-        self.core.set_mode(Mode.AUTO)
-        self._save_state()
-        self.say("mission started")
-        return MAV_RESULT_ACCEPTED
-
-    def set_mission_current(self, seq):
-        try:
-            self.mission_store.set_current(int(seq))
-        except ValueError:
-            return False
-        self.core.set_current(int(seq))
-        return True
-
-    def set_speed(self, speed_mps=None):
-        """DO_CHANGE_SPEED as a command: the set speed now (None: back to the mission's)."""
-        if not self.core.set_speed(speed_mps):
-            return MAV_RESULT_DENIED
-        self.say(f"set speed {speed_mps:.2f} m/s" if speed_mps is not None else
-                 "set speed: the mission's")
-        return MAV_RESULT_ACCEPTED
-
-    def manual_input(self, rudder_norm, sheet_norm):
-        self.core.manual_input(rudder_norm, sheet_norm, self._core_time())
-
-    def mission_changed(self, *args):
-        self._load_mission()
 
     # --- the loop ----------------------------------------------------------------------------
     def _core_time(self):

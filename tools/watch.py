@@ -43,7 +43,7 @@ os.environ["MAVLINK20"] = "1"  # MAVLink 2 before pymavlink.mavutil is imported
 from pymavlink import mavutil  # noqa: E402
 
 from mavlink_bridge import gcs_encoding  # noqa: E402
-from mavlink_bridge.gcs_server import GroundStationConfig  # noqa: E402
+from mavlink_bridge.gcs_common import GroundStationConfig  # noqa: E402
 from mavlink_bridge.statustext import STATUSTEXT_CHUNK_BYTES  # noqa: E402
 from autopilot.modes import mode_name  # noqa: E402
 from mavlink_bridge.dialect import sailboat as mavlink  # noqa: E402
