@@ -28,8 +28,6 @@ from dataclasses import field as dataclass_field
 
 import numpy as np
 
-from navlib.angles import wrap_pi as wrap_angle
-
 # NORSOK N-003 constants (NORSOK N-003).
 NORSOK_REFERENCE_HEIGHT_M = 10.0      # m, height of the 1-hour mean U0
 NORSOK_PROFILE_C0 = 5.73e-2           # -, C = C0 sqrt(1 + C1 U0)
@@ -39,6 +37,20 @@ NORSOK_SPECTRUM_FREQ_SCALE = 172.0    # s, f~ = 172 f (z/10)^(2/3) (U0/10)^(-3/4
 NORSOK_SPECTRUM_N = 0.468             # -, exponent n; the outer exponent is 5/(3n)
 
 _TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(angle: float) -> float:
+    """Wrap an angle to (-pi, pi], rad.
+
+    Not :func:`navlib.angles.wrap_pi`: fmod(angle + pi) - pi rounds the angle to the ulp of pi
+    (up to 2e-16 rad off the exact remainder), and the plant's wind direction has always been
+    wrapped this way; switching changes the full-length runs' summaries at 1e-8 (recorded in
+    tests/data/identity.json). Kept until the identity baseline is recorded afresh.
+    """
+    wrapped = math.fmod(angle + math.pi, _TWO_PI)
+    if wrapped <= 0.0:
+        wrapped += _TWO_PI
+    return wrapped - math.pi
 
 
 # --------------------------------------------------------------------------------------------
