@@ -54,6 +54,9 @@ _HALF_PI = 0.5 * math.pi
 #: 0.13-0.22 m/s at sea state 5 on the Xiao & Jouffroy yacht), so the permission does not chatter.
 #: (The first version added 0.5 m/s, which in 5 m/s of wind asked for more than the boat sails.)
 _TACK_SPEED_HYSTERESIS = 1.1
+#: Time constant of the boat's steady speed that bounds the tack speed (TACK_SPD_STEADY), s:
+#: several wave periods, shorter than a zigzag board (30-90 s).
+_STEADY_SPEED_TAU = 30.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -193,6 +196,12 @@ class GuidanceParams:
             "the compass heading and swings +-3-5 deg at the wave period (8-10 s at sea state 5) "
             "while the leeway itself changes over tens of seconds; 5 s attenuates the wave part "
             "about 3 times; 0 = none")
+    ilos_anti_windup: bool = _param(
+        True, "bool", 0.0, 1.0, "ILOS_ANTIWINDUP",
+        doc="conditional integration of (19): while the crosswind heading is held off the ILOS "
+            "law (ILOS_NOGO_CLAMP, or no tack without way on) the integral y_int may shrink but "
+            "not grow; without it, 30 s held close-hauled at a corner wound it up so far that, "
+            "once free, the course swung 60-90 deg off the leg (a 39 m excursion at 14 m/s)")
     ilos_no_go_clamp: bool = _param(
         True, "bool", 0.0, 1.0, "ILOS_NOGO_CLAMP",
         doc="on crosswind legs, keep the ILOS heading out of the no-go cone (never closer to the "
@@ -216,6 +225,18 @@ class GuidanceParams:
             "TACK_MIN_SPD: a 25.9 t yacht carries its way through the 90 deg of a tack only if it "
             "is near its speed on the board; the need grows with the wind, which stops the boat "
             "sooner head to wind (docs/seamanship.md)")
+    tack_foot_angle: float = _param(
+        math.radians(10.0), "rad", 0.0, math.radians(30.0), "TACK_FOOT_DEG",
+        scale=_DEG,
+        doc="on a crosswind leg, while a tack is wanted but the boat is below the tack speed, it "
+            "sails this much freer than close-hauled on its current tack (footing for speed, as "
+            "a helmsman does before a tack in a sea)")
+    tack_steady_ratio: float = _param(
+        0.9, "-", 0.0, 1.0, "TACK_SPD_STEADY",
+        doc="the tack speed is at most this fraction of the boat's own speed over the last "
+            "30 s (never below TACK_MIN_SPD): in light air and a sea the yacht sails well below "
+            "the calm-water polar, and waiting for TACK_SPD_RATIO of the polar let boards run "
+            "20-48 m past d_c at 4 m/s; 0 = the polar alone")
     tack_timeout: float = _param(
         30.0, "s", 5.0, 300.0, "TACK_TIMEOUT",
         doc="a tack whose bow has not crossed the wind onto the new board within this time has "
@@ -758,6 +779,7 @@ class _GuidanceBase(ABC):
         self._too_slow_to_tack = False          # latched below the tack speed (hysteresis)
         self._may_tack = True                   # this period's tack permission
         self._tack_speed = self.params.tack_min_speed   # this period's tack speed, m/s
+        self._steady_speed = None               # U low-passed over _STEADY_SPEED_TAU, m/s
         self._sail_ease = 0.0                   # this period's sheet ease (seamanship)
         self._board_tws = None                  # low-passed true wind speed for the boards
         self.seamanship.reset()
@@ -816,10 +838,10 @@ class _GuidanceBase(ABC):
         switched = self._path.step(nav.north, nav.east, speed, nav.heading, beta, self._set_speed,
                                    dt, events,
                                    self._turn_anticipation(speed, wrap_angle(nav.heading + beta)))
-        self._update_tack_permission(speed, nav.true_wind_speed)
+        self._update_tack_permission(speed, nav.true_wind_speed, dt)
         return speed, beta, events, switched
 
-    def _update_tack_permission(self, speed: float, true_wind_speed: float) -> None:
+    def _update_tack_permission(self, speed: float, true_wind_speed: float, dt: float) -> None:
         """Every period: may the boat tack? U >= the tack speed, with hysteresis.
 
         The tack speed is :meth:`Seamanship.tack_speed` (TACK_SPD_RATIO of the polar's
@@ -828,6 +850,16 @@ class _GuidanceBase(ABC):
         """
         tws = true_wind_speed if math.isfinite(true_wind_speed) else 0.0
         need = self.seamanship.tack_speed(tws)
+        p = self.params
+        if p.tack_steady_ratio > 0.0 and math.isfinite(speed):
+            # The boat's own recent speed bounds it (TACK_SPD_STEADY): in a sea the yacht sails
+            # below the calm-water polar, and a tack speed it cannot reach locked tacks out.
+            if self._steady_speed is None:
+                self._steady_speed = speed
+            else:
+                gain = min(1.0, dt / _STEADY_SPEED_TAU)
+                self._steady_speed += gain * (speed - self._steady_speed)
+            need = max(p.tack_min_speed, min(need, p.tack_steady_ratio * self._steady_speed))
         self._tack_speed = need
         if self._too_slow_to_tack:
             regain = need * _TACK_SPEED_HYSTERESIS
@@ -1121,10 +1153,28 @@ class CompositeILOS(_GuidanceBase):
         shifted = y_e + sigma * self._y_int
         course = psi_r - math.atan(shifted / delta)                     # (18) without beta_s
         # (19): dy_int/dt = Delta y_e / ((y_e + sigma y_int)^2 + Delta^2)
-        self._y_int += dt * delta * y_e / (shifted * shifted + delta * delta)
+        y_int_before = self._y_int
+        increment = dt * delta * y_e / (shifted * shifted + delta * delta)
+        self._y_int += increment
         heading_ref = wrap_angle(course - beta)                          # (18), (20)
         if not (p.ilos_no_go_clamp and self._wind_heading.valid):
             return heading_ref
+        unclamped = heading_ref
+        heading_ref = self._clamp_crosswind_heading(nav, psi_r, course, beta, psi_tw,
+                                                    heading_ref)
+        if (p.ilos_anti_windup and abs(wrap_angle(heading_ref - unclamped)) > 1e-9
+                and increment * y_int_before >= 0.0):
+            # Not in the paper (ILOS_ANTIWINDUP, docs/guidance.md#ilos-anti-windup): while the
+            # heading is held off the ILOS law (no-go clamp, or no tack without way on) the
+            # integral may only unwind; grown, it swung the course 60-90 deg off the leg once free.
+            self._y_int = y_int_before
+        return heading_ref
+
+    def _clamp_crosswind_heading(self, nav: NavState, psi_r: float, course: float, beta: float,
+                                 psi_tw: float, heading_ref: float) -> float:
+        """The ILOS heading held out of the no-go and dead-run cones, and short of a tack the
+        boat has no way on for (ILOS_NOGO_CLAMP, TACK_MIN_SPD), rad."""
+        p = self.params
         # Not in the paper (ILOS_NOGO_CLAMP): never steer closer to the wind than theta_max, nor
         # closer to the dead run than vartheta_max, or than the leg itself where the leg lies
         # inside a cone (only in the hysteresis band). With cone_on_heading (default) the clamp
@@ -1154,7 +1204,8 @@ class CompositeILOS(_GuidanceBase):
         ref_off = wrap_angle(heading_ref - upwind)
         through_wind = heading_off * ref_off < 0.0 and abs(heading_off) + abs(ref_off) < math.pi
         if through_wind and not self._may_tack:
-            limit = min(p.no_go_angle, abs(wrap_angle(psi_r - upwind)))
+            # Footed off by TACK_FOOT_DEG to build the speed for the tack sooner.
+            limit = min(p.no_go_angle, abs(wrap_angle(psi_r - upwind))) + p.tack_foot_angle
             heading_ref = wrap_angle(upwind + (-limit if heading_off < 0.0 else limit))
         return heading_ref
 

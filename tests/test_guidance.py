@@ -471,8 +471,10 @@ def test_no_tack_through_the_wind_below_the_minimum_speed():
     # Same start, but the boat's bow is already on the far side of the wind (heading -90 deg,
     # wind from -63.4 deg) and it is slow: it stays close-hauled on its own tack (-108.4 deg)
     # until it has the tack speed (TACK_SPD_RATIO of the polar's close-hauled speed, 2.44 m/s
-    # in 8.5 m/s of wind) plus 10 %, then tacks onto the course's side (-18.4 deg).
-    p = GuidanceParams()
+    # in 8.5 m/s of wind) plus 10 %, then tacks onto the course's side (-18.4 deg). While it
+    # waits it foots TACK_FOOT_DEG (10 deg) freer than close-hauled. (The polar alone here:
+    # TACK_SPD_STEADY, the bound by the boat's own speed, has its own test below.)
+    p = GuidanceParams(tack_steady_ratio=0.0)
     leg = math.atan2(900.0, 1800.0)
     wind_from = leg - math.pi / 2
     g = CompositeILOS(p)
@@ -481,9 +483,9 @@ def test_no_tack_through_the_wind_below_the_minimum_speed():
                                  * g.seamanship.polar.speed(WIND_SPEED, p.no_go_angle))
     g.set_path([(0.0, 0.0), (1800.0, 900.0)])
     out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=1.0, wind_from=wind_from), 0.1)
-    assert out.heading_ref == pytest.approx(wind_from - 45 * DEG, abs=1e-9)
+    assert out.heading_ref == pytest.approx(wind_from - 55 * DEG, abs=1e-9)
     out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=1.05 * need, wind_from=wind_from), 0.1)
-    assert out.heading_ref == pytest.approx(wind_from - 45 * DEG, abs=1e-9)   # hysteresis
+    assert out.heading_ref == pytest.approx(wind_from - 55 * DEG, abs=1e-9)   # hysteresis
     out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=1.15 * need, wind_from=wind_from), 0.1)
     assert out.heading_ref == pytest.approx(wind_from + 45 * DEG, abs=1e-9)
     # A fast boat tacks at once; TACK_MIN_SPD = TACK_SPD_RATIO = 0 disables the rule.
@@ -493,6 +495,26 @@ def test_no_tack_through_the_wind_below_the_minimum_speed():
         g.set_path([(0.0, 0.0), (1800.0, 900.0)])
         out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=speed, wind_from=wind_from), 0.1)
         assert out.heading_ref == pytest.approx(wind_from + 45 * DEG, abs=1e-9)
+
+
+def test_tack_speed_is_bounded_by_the_boats_own_speed():
+    # In a sea the yacht sails below the calm-water polar: sailing steadily at 1.8 m/s, which is
+    # below the polar's tack speed (2.44 m/s in 8.5 m/s of wind), it may still tack once its
+    # speed is TACK_SPD_STEADY (0.9) of its 30 s mean, and never below TACK_MIN_SPD.
+    leg = math.atan2(900.0, 1800.0)
+    wind_from = leg - math.pi / 2
+    g = CompositeILOS(GuidanceParams())
+    assert g.seamanship.tack_speed(WIND_SPEED) > 2.0
+    g.set_path([(0.0, 0.0), (1800.0, 900.0)])
+    out = None
+    for _ in range(5):
+        out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=1.8, wind_from=wind_from), 0.1)
+    assert out.heading_ref == pytest.approx(wind_from + 45 * DEG, abs=1e-9)    # tacks
+    g = CompositeILOS(GuidanceParams())
+    g.set_path([(0.0, 0.0), (1800.0, 900.0)])
+    for _ in range(5):
+        out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=0.8, wind_from=wind_from), 0.1)
+    assert out.heading_ref == pytest.approx(wind_from - 55 * DEG, abs=1e-9)    # < TACK_MIN_SPD
 
 
 def test_due_zigzag_tack_waits_for_the_minimum_speed():
@@ -1037,7 +1059,7 @@ def test_baseline_no_tack_below_the_minimum_speed_and_tack_timeout():
     p = GuidanceParams()
     g = BaselineGuidance(p)
     g.set_path([(0.0, 0.0), (1000.0, 0.0)])
-    slow = nav(100.0, 12.0, 45 * DEG, speed=1.0, wind_from=0.0)
+    slow = nav(100.0, 12.0, 45 * DEG, speed=0.8, wind_from=0.0)       # below TACK_MIN_SPD
     out = g.update(slow, 0.1)
     assert out.events == () and out.heading_ref == pytest.approx(45 * DEG)   # stays on port
     out = g.update(nav(100.0, 12.0, 45 * DEG, speed=3.0, wind_from=0.0), 0.1)

@@ -100,7 +100,8 @@ def cross_track_error(north, east, start, end):
             + math.cos(psi_r) * (np.asarray(east) - start[1]))
 
 
-def leg_metrics(t, north, east, leg, zone, waypoints, events_by_leg, converge_m=5.0):
+def leg_metrics(t, north, east, leg, zone, waypoints, events_by_leg, converge_m=5.0,
+                join_track_deg=45.0):
     """Per-leg figures.
 
     Parameters
@@ -114,37 +115,50 @@ def leg_metrics(t, north, east, leg, zone, waypoints, events_by_leg, converge_m=
     waypoints : list of (north, east)
     events_by_leg : dict
         leg -> {"tacks": n, "gybes": n}.
-    converge_m : float
-        The RMS and maximum count from the first time |y_e| < converge_m on the leg, m.
+    converge_m, join_track_deg : float
+        The RMS and maximum count from the first time the boat has joined the leg: |y_e| <
+        converge_m, m, with its track over ground within join_track_deg, deg, of the leg's
+        direction (a boat crossing the line in a turn has not joined it).
 
     Returns
     -------
     list of dict
         One per leg sailed: ``from``, ``to``, ``mode_fraction``, ``xte_rms_m``, ``xte_max_m``,
-        ``tacks``, ``gybes``, ``duration_s``.
+        ``xte_rms_crosswind_m`` (the RMS over the joined samples the guidance sailed as a
+        crosswind leg, NaN if none), ``tacks``, ``gybes``, ``duration_s``.
     """
     t = np.asarray(t, float)
     leg = np.asarray(leg)
     zone = np.asarray(zone)
+    north, east = np.asarray(north, float), np.asarray(east, float)
+    track = (np.arctan2(np.gradient(east, t), np.gradient(north, t)) if len(t) > 1
+             else np.zeros_like(t))
     legs = []
     for i in range(len(waypoints) - 1):
         m = leg == i
         if not m.any():
             continue
-        ye = cross_track_error(np.asarray(north)[m], np.asarray(east)[m], waypoints[i],
-                               waypoints[i + 1])
-        inside = np.nonzero(np.abs(ye) < converge_m)[0]
+        ye = cross_track_error(north[m], east[m], waypoints[i], waypoints[i + 1])
+        dn, de = waypoints[i + 1][0] - waypoints[i][0], waypoints[i + 1][1] - waypoints[i][1]
+        along = np.abs(np.angle(np.exp(1j * (track[m] - math.atan2(de, dn)))))
+        inside = np.nonzero((np.abs(ye) < converge_m)
+                            & (along < math.radians(join_track_deg)))[0]
+        z = zone[m]
+        rms_cross = float("nan")
         if len(inside):
             ye_c = ye[inside[0]:]
             rms = float(np.sqrt(np.mean(ye_c ** 2)))
             mx = float(np.max(np.abs(ye_c)))
+            cross = ye_c[z[inside[0]:] == "crosswind"]
+            if len(cross):
+                rms_cross = float(np.sqrt(np.mean(cross ** 2)))
         else:
             rms = mx = float("nan")
-        z = zone[m]
         frac = {k: float(np.mean(z == k)) for k in ("crosswind", "upwind", "downwind")}
         ev = events_by_leg.get(i, {})
         legs.append({"from": i, "to": i + 1, "from_ne": list(waypoints[i]),
                      "to_ne": list(waypoints[i + 1]), "mode_fraction": frac, "xte_rms_m": rms,
+                     "xte_rms_crosswind_m": rms_cross,
                      "xte_max_m": mx, "xte_max_whole_leg_m": float(np.max(np.abs(ye))),
                      "tacks": int(ev.get("tacks", 0)), "gybes": int(ev.get("gybes", 0)),
                      "duration_s": float(t[m][-1] - t[m][0])})

@@ -256,6 +256,9 @@ def _rate(rows):
 CORRIDOR_MARGIN_M = 15.0
 CROSSWIND_RMS_M = 3.0
 TIME_RATIO_MAX = 2.0
+#: A leg counts as sailed partly in a zone when the guidance held it there for more than this
+#: share of the leg's time (a few seconds of zone change at its ends do not count).
+ZONE_SHARE_MIN = 0.05
 
 
 def envelope_faults(r):
@@ -275,12 +278,22 @@ def envelope_faults(r):
         zone = r.get(f"leg{i}_zone")
         if zone is None:
             continue
-        xte, rms = r.get(f"leg{i}_max_abs_xte_m"), r.get(f"leg{i}_xte_rms_m")
-        if zone in ("upwind", "downwind"):
-            limit = (g.tack_distance if zone == "upwind" else g.gybe_distance) + CORRIDOR_MARGIN_M
+        xte = r.get(f"leg{i}_max_abs_xte_m")
+        frac = {z: r.get(f"leg{i}_frac_{z}") or 0.0 for z in ("crosswind", "upwind", "downwind")}
+        rms = r.get(f"leg{i}_xte_rms_crosswind_m", r.get(f"leg{i}_xte_rms_m"))
+        if r.get(f"leg{i}_xte_rms_crosswind_m") is None and zone != "crosswind":
+            rms = None                    # older tables: the leg RMS only for crosswind legs
+        # A leg is judged by what the guidance sailed on it (the wind's direction wanders by
+        # +-15 deg, so a leg near a cone edge may be sailed partly each way): the corridor over
+        # the whole joined leg where any of it was zigzagged, the RMS over its crosswind part.
+        zigzag = frac["upwind"] + frac["downwind"]
+        if zone in ("upwind", "downwind") or zigzag > ZONE_SHARE_MIN:
+            tacking = frac["upwind"] >= frac["downwind"]
+            limit = (g.tack_distance if tacking else g.gybe_distance) + CORRIDOR_MARGIN_M
             if xte is not None and not math.isnan(xte) and xte > limit:
                 faults.append(f"corridor leg{i}")
-        elif rms is not None and not math.isnan(rms) and rms > CROSSWIND_RMS_M:
+        if (zone == "crosswind" or frac["crosswind"] > ZONE_SHARE_MIN) and rms is not None \
+                and not math.isnan(rms) and rms > CROSSWIND_RMS_M:
             faults.append(f"rms leg{i}")
         ratio = r.get(f"leg{i}_time_ratio")
         if ratio is not None and not math.isnan(ratio) and ratio > TIME_RATIO_MAX:

@@ -25,6 +25,7 @@ from tools.campaign.spec import build_scenario
 
 #: Per-leg figures copied from the summary's ``legs`` (row column ``leg<i>_<name>``).
 LEG_FIELDS = (("duration_s", "duration_s"), ("xte_rms_m", "xte_rms_m"),
+              ("xte_rms_crosswind_m", "xte_rms_crosswind_m"),
               ("max_abs_xte_m", "xte_max_m"), ("max_abs_xte_whole_m", "xte_max_whole_leg_m"),
               ("tacks", "tacks"), ("gybes", "gybes"), ("polar_time_s", "polar_time_s"),
               ("time_ratio", "time_ratio"))
