@@ -274,9 +274,9 @@ class PaperControllerParams:
     sheet_max: float = _deg(90.0)     # rad, [1, 90] deg; largest sheet (sitl sail servo)
     lift_blend: float = 0.15          # -, [0, 1]; C_L width of the blend to max drive (note 7)
     # --- heel limit (not in the paper; the limit itself is SAIL_HEEL_MAX, shared)
-    heel_p: float = 3.0               # 1/rad, [0, 20]; attack fraction cut per rad over the limit
-    heel_i: float = 1.0               # 1/(rad s), [0, 20]; its integral rate
-    heel_filter_tau: float = 3.0      # s, [0, 30]; low-pass of the heel the limit acts on
+    heel_p: float = 8.0               # 1/rad, [0, 20]; attack fraction cut per rad over the limit
+    heel_i: float = 3.0               # 1/(rad s), [0, 20]; its integral rate
+    heel_filter_tau: float = 2.0      # s, [0, 30]; low-pass of the heel the limit acts on
     # --- measurement conditioning (not in the paper; exact first-order low-pass filters)
     awa_filter_tau: float = 0.0       # s, [0, 30]; apparent wind angle for the sail (0 = none)
     surge_filter_tau: float = 0.5     # s, [0, 30]; surge speed in u_e (0 = none)

@@ -58,9 +58,9 @@ paper:
   sheet_max_deg: {value: 90.0, unit: deg, reason: "sheet range of the sitl sail servo (0..90 deg)"}
   lift_blend: {value: 0.15, unit: "-", reason: "note 7: over the top 0.15 of C_L below the fit's peak the attack angle blends continuously to the maximum-drive angle (downwind that lies on the drag branch)"}
   # --- heel limit (not in the paper; the limit is SAIL_HEEL_MAX, shared with the baseline)
-  heel_p: {value: 3.0, unit: 1/rad, reason: "5 deg over the limit takes a quarter of the attack angle away at once"}
-  heel_i: {value: 1.0, unit: 1/(rad s), reason: "a steady 5 deg excess is trimmed away in about 10 s, faster than the mean wind changes, slower than the waves roll"}
-  heel_filter_tau: {value: 3.0, unit: s, reason: "the limit acts on the mean heel, not on the wave roll (+-8 deg at sea state 5) that no sheet winch can follow; 3 s still answers a gust within a few seconds"}
+  heel_p: {value: 8.0, unit: 1/rad, reason: "5 deg over the limit takes 70 % of the attack angle away at once; at 3/rad the largest 10 s mean heel in 14 m/s and sea state 6 was 22.7-26.0 deg (limit 20), at 8/rad 23.3-24.1 (crosswind leg, seeds 1-3)"}
+  heel_i: {value: 3.0, unit: 1/(rad s), reason: "a steady 5 deg excess is trimmed away in about 4 s, faster than a gust builds, slower than the waves roll"}
+  heel_filter_tau: {value: 2.0, unit: s, reason: "the limit acts on the mean heel, not on the wave roll (+-8 deg at sea state 5) that no sheet winch can follow; 2 s answers a gust within a few seconds"}
   # --- measurement conditioning (not in the paper)
   awa_filter_tau: {value: 0.0, unit: s, reason: "off. The masthead rolls with the waves and the apparent wind angle swings 30-70 deg on a beam reach at sea state 5; the sheet is |awa| - attack, and with a 2 s filter the boom lagged the real wind: in every dip of the apparent wind angle the sail luffed (the eased trim has only ~12 deg of attack) and lost drive. Following the raw 10 Hz vane (as ArduPilot's trim does) lowered the comparative MAS from 0.113 to 0.099 (seeds 1-6) at the same sheet activity (MTV_sail ~7 deg)"}
   surge_filter_tau: {value: 0.5, unit: s, reason: "on top of the navigation estimator's 0.5 s; with the low surge gain above the wave-frequency surge barely moves the sail, and less lag helps the loop (MAS 0.101 -> 0.099 against 1.5 s)"}

@@ -43,7 +43,8 @@ def test_heel_limit_in_14_mps(controller):
     # Beam and close reach in 14 m/s, sea state 6: the mean heel (10 s windows, what the trim
     # sets) stays within 5 deg of SAIL_HEEL_MAX; the instantaneous maximum adds the wave roll.
     limit = math.degrees(GuidanceParams().heel_max)
-    for seed, wind_from in ((1, 296.57), (2, 326.57)):
+    # (Seeds 2 and 3 abeam reached 26.0 deg with the first heel gains.)
+    for seed, wind_from in ((1, 296.57), (2, 296.57), (3, 296.57), (2, 326.57)):
         s = _run(controller, seed, {
             "environment": {"wind": {"speed_mps": 14.0, "from_deg": wind_from, "gusts": True},
                             "waves": {"enabled": True, "sea_state": 6}}})
