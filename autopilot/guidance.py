@@ -236,7 +236,8 @@ class GuidanceParams:
         doc="the tack speed is at most this fraction of the boat's own speed over the last "
             "30 s (never below TACK_MIN_SPD): in light air and a sea the yacht sails well below "
             "the calm-water polar, and waiting for TACK_SPD_RATIO of the polar let boards run "
-            "20-48 m past d_c at 4 m/s; 0 = the polar alone")
+            "20-48 m past d_c at 4 m/s; 0 = the polar alone (the baseline always uses the "
+            "polar alone)")
     tack_timeout: float = _param(
         30.0, "s", 5.0, 300.0, "TACK_TIMEOUT",
         doc="a tack whose bow has not crossed the wind onto the new board within this time has "
@@ -709,6 +710,9 @@ class _HeadingRateEstimator:
 # Common machinery of both guidance laws
 # ---------------------------------------------------------------------------------------------
 class _GuidanceBase(ABC):
+    #: Whether TACK_SPD_STEADY bounds the tack speed (see BaselineGuidance).
+    _steady_tack_speed = True
+
     """Path, set speed, wind filters, sideslip conditioning and the output record."""
 
     def __init__(self, params: GuidanceParams | None = None,
@@ -851,7 +855,7 @@ class _GuidanceBase(ABC):
         tws = true_wind_speed if math.isfinite(true_wind_speed) else 0.0
         need = self.seamanship.tack_speed(tws)
         p = self.params
-        if p.tack_steady_ratio > 0.0 and math.isfinite(speed):
+        if p.tack_steady_ratio > 0.0 and self._steady_tack_speed and math.isfinite(speed):
             # The boat's own recent speed bounds it (TACK_SPD_STEADY): in a sea the yacht sails
             # below the calm-water polar, and a tack speed it cannot reach locked tacks out.
             if self._steady_speed is None:
@@ -1287,6 +1291,11 @@ class BaselineGuidance(_GuidanceBase):
     bow: the same side as zeta = +1 of the composite law's Eq. 25), -1 on port, 0 when steering the
     desired course directly.
     """
+
+    # The tack speed from the polar alone (TACK_SPD_STEADY is not used): with the bound the
+    # baseline's light-air tacks stalled (reduced envelope, 4.5 m/s, sea state 3: legs 45 deg off
+    # the wind took 3.3-3.6 times their polar time, against 1.5-2.0 beating them on one board).
+    _steady_tack_speed = False
 
     def _reset_law_state(self) -> None:
         self._tacking = False

@@ -285,15 +285,17 @@ def envelope_faults(r):
             rms = None                    # older tables: the leg RMS only for crosswind legs
         # A leg is judged by what the guidance sailed on it (the wind's direction wanders by
         # +-15 deg, so a leg near a cone edge may be sailed partly each way): the corridor over
-        # the whole joined leg where any of it was zigzagged, the RMS over its crosswind part.
+        # the whole joined leg where any of it was zigzagged; the RMS over its crosswind part
+        # where most of it was sailed along the line (on a mostly zigzagged leg the short
+        # crosswind stretches are the approaches between boards, off the line by design).
         zigzag = frac["upwind"] + frac["downwind"]
         if zone in ("upwind", "downwind") or zigzag > ZONE_SHARE_MIN:
             tacking = frac["upwind"] >= frac["downwind"]
             limit = (g.tack_distance if tacking else g.gybe_distance) + CORRIDOR_MARGIN_M
             if xte is not None and not math.isnan(xte) and xte > limit:
                 faults.append(f"corridor leg{i}")
-        if (zone == "crosswind" or frac["crosswind"] > ZONE_SHARE_MIN) and rms is not None \
-                and not math.isnan(rms) and rms > CROSSWIND_RMS_M:
+        if zone == "crosswind" and rms is not None and not math.isnan(rms) \
+                and rms > CROSSWIND_RMS_M:
             faults.append(f"rms leg{i}")
         ratio = r.get(f"leg{i}_time_ratio")
         if ratio is not None and not math.isnan(ratio) and ratio > TIME_RATIO_MAX:
