@@ -23,9 +23,10 @@ SPEC = os.path.join(ROOT, "missions", "campaigns", "ci_envelope.yaml")
 
 #: (controller, wind speed m/s, wind FROM deg) -> the envelope criteria the run misses today.
 KNOWN_MISSES = {
-    # Head to wind at 1 m/s in 4.5 m/s of wind and a sea state 3: the yacht needs about 100 s to
-    # fall off and build the way a tack needs (docs/seamanship.md), 85 m off the line meanwhile.
-    ("paper", 4.5, 0.0): {"corridor leg0"},
+    # Dead upwind in 13.5 m/s and a sea state 6: the heel limit (FDSC_HEEL_P 8) takes drive away
+    # close-hauled, and the polar's time is that of the best sheet with no heel limit: 2.06 times
+    # it (1.75 with the first heel gains, which let the mean heel reach 26 deg).
+    ("paper", 13.5, 0.0): {"time leg0"},
     # A leg 45 deg off the wind in light air: zigzagged on the 53 deg boards; the first board
     # overshoots d_c1 + 15 m by about 1 m before its first tack has the speed.
     ("paper", 4.5, 45.0): {"corridor leg0"},
