@@ -50,6 +50,11 @@ class BaselineGuidance(GuidanceBase):
     desired course directly.
     """
 
+    # The tack speed from the polar alone (TACK_SPD_STEADY is not used): with the bound the
+    # baseline's light-air tacks stalled (reduced envelope, 4.5 m/s, sea state 3: legs 45 deg off
+    # the wind took 3.3-3.6 times their polar time, against 1.5-2.0 beating them on one board).
+    _steady_tack_speed = False
+
     def _reset_law_state(self) -> None:
         self._tacking = False
         self._tack_heading = 0.0

@@ -55,6 +55,9 @@ _HALF_PI = 0.5 * math.pi
 #: 0.13-0.22 m/s at sea state 5 on the Xiao & Jouffroy yacht), so the permission does not chatter.
 #: (The first version added 0.5 m/s, which in 5 m/s of wind asked for more than the boat sails.)
 _TACK_SPEED_HYSTERESIS = 1.1
+#: Time constant of the boat's steady speed that bounds the tack speed (TACK_SPD_STEADY), s:
+#: several wave periods, shorter than a zigzag board (30-90 s).
+_STEADY_SPEED_TAU = 30.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -194,6 +197,12 @@ class GuidanceParams:
             "the compass heading and swings +-3-5 deg at the wave period (8-10 s at sea state 5) "
             "while the leeway itself changes over tens of seconds; 5 s attenuates the wave part "
             "about 3 times; 0 = none")
+    ilos_anti_windup: bool = _param(
+        True, "bool", 0.0, 1.0, "ILOS_ANTIWINDUP",
+        doc="conditional integration of (19): while the crosswind heading is held off the ILOS "
+            "law (ILOS_NOGO_CLAMP, or no tack without way on) the integral y_int may shrink but "
+            "not grow; without it, 30 s held close-hauled at a corner wound it up so far that, "
+            "once free, the course swung 60-90 deg off the leg (a 39 m excursion at 14 m/s)")
     ilos_no_go_clamp: bool = _param(
         True, "bool", 0.0, 1.0, "ILOS_NOGO_CLAMP",
         doc="on crosswind legs, keep the ILOS heading out of the no-go cone (never closer to the "
@@ -217,6 +226,19 @@ class GuidanceParams:
             "TACK_MIN_SPD: a 25.9 t yacht carries its way through the 90 deg of a tack only if it "
             "is near its speed on the board; the need grows with the wind, which stops the boat "
             "sooner head to wind (docs/seamanship.md)")
+    tack_foot_angle: float = _param(
+        math.radians(10.0), "rad", 0.0, math.radians(30.0), "TACK_FOOT_DEG",
+        scale=_DEG,
+        doc="on a crosswind leg, while a tack is wanted but the boat is below the tack speed, it "
+            "sails this much freer than close-hauled on its current tack (footing for speed, as "
+            "a helmsman does before a tack in a sea)")
+    tack_steady_ratio: float = _param(
+        0.9, "-", 0.0, 1.0, "TACK_SPD_STEADY",
+        doc="the tack speed is at most this fraction of the boat's own speed over the last "
+            "30 s (never below TACK_MIN_SPD): in light air and a sea the yacht sails well below "
+            "the calm-water polar, and waiting for TACK_SPD_RATIO of the polar let boards run "
+            "20-48 m past d_c at 4 m/s; 0 = the polar alone (the baseline always uses the "
+            "polar alone)")
     tack_timeout: float = _param(
         30.0, "s", 5.0, 300.0, "TACK_TIMEOUT",
         doc="a tack whose bow has not crossed the wind onto the new board within this time has "

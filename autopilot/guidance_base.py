@@ -9,8 +9,8 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 
-from autopilot.guidance import (_TACK_SPEED_HYSTERESIS, GuidanceParams, classify_leg_zone,
-                                true_wind_toward)
+from autopilot.guidance import (_STEADY_SPEED_TAU, _TACK_SPEED_HYSTERESIS, GuidanceParams,
+                                classify_leg_zone, true_wind_toward)
 from autopilot.path import PathTracker, as_waypoint, wrap_angle
 from autopilot.polar import SpeedPolar
 from autopilot.seamanship import Seamanship
@@ -64,6 +64,9 @@ class HeadingRateEstimator:
 # ---------------------------------------------------------------------------------------------
 class GuidanceBase(ABC):
     """Path, set speed, wind filters, sideslip conditioning and the output record."""
+
+    #: Whether TACK_SPD_STEADY bounds the tack speed (see BaselineGuidance).
+    _steady_tack_speed = True
 
     def __init__(self, params: GuidanceParams | None = None,
                  polar: SpeedPolar | None = None) -> None:
@@ -133,6 +136,7 @@ class GuidanceBase(ABC):
         self._too_slow_to_tack = False          # latched below the tack speed (hysteresis)
         self._may_tack = True                   # this period's tack permission
         self._tack_speed = self.params.tack_min_speed   # this period's tack speed, m/s
+        self._steady_speed = None               # U low-passed over _STEADY_SPEED_TAU, m/s
         self._sail_ease = 0.0                   # this period's sheet ease (seamanship)
         self._board_tws = None                  # low-passed true wind speed for the boards
         self.seamanship.reset()
@@ -190,10 +194,10 @@ class GuidanceBase(ABC):
         switched = self._path.step(nav.north, nav.east, speed, nav.heading, beta, self._set_speed,
                                    dt, events,
                                    self._turn_anticipation(speed, wrap_angle(nav.heading + beta)))
-        self._update_tack_permission(speed, nav.true_wind_speed)
+        self._update_tack_permission(speed, nav.true_wind_speed, dt)
         return speed, beta, events, switched
 
-    def _update_tack_permission(self, speed: float, true_wind_speed: float) -> None:
+    def _update_tack_permission(self, speed: float, true_wind_speed: float, dt: float) -> None:
         """Every period: may the boat tack? U >= the tack speed, with hysteresis.
 
         The tack speed is :meth:`Seamanship.tack_speed` (TACK_SPD_RATIO of the polar's
@@ -202,6 +206,16 @@ class GuidanceBase(ABC):
         """
         tws = true_wind_speed if math.isfinite(true_wind_speed) else 0.0
         need = self.seamanship.tack_speed(tws)
+        p = self.params
+        if p.tack_steady_ratio > 0.0 and self._steady_tack_speed and math.isfinite(speed):
+            # The boat's own recent speed bounds it (TACK_SPD_STEADY): in a sea the yacht sails
+            # below the calm-water polar, and a tack speed it cannot reach locked tacks out.
+            if self._steady_speed is None:
+                self._steady_speed = speed
+            else:
+                gain = min(1.0, dt / _STEADY_SPEED_TAU)
+                self._steady_speed += gain * (speed - self._steady_speed)
+            need = max(p.tack_min_speed, min(need, p.tack_steady_ratio * self._steady_speed))
         self._tack_speed = need
         if self._too_slow_to_tack:
             regain = need * _TACK_SPEED_HYSTERESIS

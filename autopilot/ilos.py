@@ -194,10 +194,28 @@ class CompositeILOS(GuidanceBase):
         shifted = y_e + sigma * self._y_int
         course = psi_r - math.atan(shifted / delta)                     # (18) without beta_s
         # (19): dy_int/dt = Delta y_e / ((y_e + sigma y_int)^2 + Delta^2)
-        self._y_int += dt * delta * y_e / (shifted * shifted + delta * delta)
+        y_int_before = self._y_int
+        increment = dt * delta * y_e / (shifted * shifted + delta * delta)
+        self._y_int += increment
         heading_ref = wrap_angle(course - beta)                          # (18), (20)
         if not (p.ilos_no_go_clamp and self._wind_heading.valid):
             return heading_ref
+        unclamped = heading_ref
+        heading_ref = self._clamp_crosswind_heading(nav, psi_r, course, beta, psi_tw,
+                                                    heading_ref)
+        if (p.ilos_anti_windup and abs(wrap_angle(heading_ref - unclamped)) > 1e-9
+                and increment * y_int_before >= 0.0):
+            # Not in the paper (ILOS_ANTIWINDUP, docs/guidance.md#ilos-anti-windup): while the
+            # heading is held off the ILOS law (no-go clamp, or no tack without way on) the
+            # integral may only unwind; grown, it swung the course 60-90 deg off the leg once free.
+            self._y_int = y_int_before
+        return heading_ref
+
+    def _clamp_crosswind_heading(self, nav: NavState, psi_r: float, course: float, beta: float,
+                                 psi_tw: float, heading_ref: float) -> float:
+        """The ILOS heading held out of the no-go and dead-run cones, and short of a tack the
+        boat has no way on for (ILOS_NOGO_CLAMP, TACK_MIN_SPD), rad."""
+        p = self.params
         # Not in the paper (ILOS_NOGO_CLAMP): never steer closer to the wind than theta_max, nor
         # closer to the dead run than vartheta_max, or than the leg itself where the leg lies
         # inside a cone (only in the hysteresis band). With cone_on_heading (default) the clamp
@@ -227,7 +245,8 @@ class CompositeILOS(GuidanceBase):
         ref_off = wrap_angle(heading_ref - upwind)
         through_wind = heading_off * ref_off < 0.0 and abs(heading_off) + abs(ref_off) < math.pi
         if through_wind and not self._may_tack:
-            limit = min(p.no_go_angle, abs(wrap_angle(psi_r - upwind)))
+            # Footed off by TACK_FOOT_DEG to build the speed for the tack sooner.
+            limit = min(p.no_go_angle, abs(wrap_angle(psi_r - upwind))) + p.tack_foot_angle
             heading_ref = wrap_angle(upwind + (-limit if heading_off < 0.0 else limit))
         return heading_ref
 
