@@ -74,7 +74,8 @@ def differences(recorded, actual, where=""):
                 for d in differences(a, b, f"{where}[{i}]")]
     if isinstance(recorded, (int, float)) and isinstance(actual, (int, float)) \
             and not isinstance(recorded, bool) and not isinstance(actual, bool):
-        if math.isclose(recorded, actual, rel_tol=TOLERANCE, abs_tol=TOLERANCE):
+        if math.isclose(recorded, actual, rel_tol=TOLERANCE, abs_tol=TOLERANCE) \
+                or (math.isnan(recorded) and math.isnan(actual)):
             return []
         return [f"{where}: {recorded!r} recorded, {actual!r} now"]
     return [] if recorded == actual else [f"{where}: {recorded!r} recorded, {actual!r} now"]
