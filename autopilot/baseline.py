@@ -23,13 +23,12 @@ The tacking logic (no-go angle 45 deg, tack at a cross-track error of 10 m) is i
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from autopilot.controller import _build, _check_ranges, _load_section
+from autopilot.gains_io import build_params, check_ranges, load_section
 from autopilot.guidance import GuidanceParams
 from autopilot.types import ControlOutput, GuidanceOutput, NavState
 
@@ -72,18 +71,18 @@ class BaselineControllerParams:
     @classmethod
     def from_dict(cls, values: Mapping[str, Any] | None) -> "BaselineControllerParams":
         """Build from ``{field: value}``; ``<field>_deg`` keys are in degrees. Unknown keys raise."""
-        return _build(cls, values or {})
+        return build_params(cls, values or {})
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> "BaselineControllerParams":
         """Load the ``baseline`` section of a gains file (default ``autopilot/gains.yaml``)."""
-        return cls.from_dict(_load_section(path, "baseline"))
+        return cls.from_dict(load_section(path, "baseline"))
 
     def validate(self) -> None:
         """Raise ``ValueError`` when a value is outside its documented range."""
         if not isinstance(self.heel_control, bool):
             raise ValueError("heel_control must be true or false")
-        _check_ranges(self, BASELINE_PARAMETERS)
+        check_ranges(self, BASELINE_PARAMETERS + BASELINE_FIXED)
         if self.sail_angle_min >= self.sail_angle_max:
             raise ValueError("sail_angle_min must be below sail_angle_max")
 
@@ -108,8 +107,9 @@ BASELINE_PARAMETERS: tuple = (
     ("ATC_STR_RAT_I", "steer_rate_i", "1/rad", 1.0, 0.0, 50.0),
     ("ATC_STR_RAT_IMAX", "steer_rate_imax", "-", 1.0, 0.0, 1.0),
     ("ATC_STR_RAT_D", "steer_rate_d", "s^2/rad", 1.0, 0.0, 10.0),
-    ("BASE_RUD_MAX", "rudder_max", "deg", _D, 1.0, 90.0),
 )
+#: Checked alike, not a vehicle parameter: the rudder end stop (the core's SERVO_RUD_MAX).
+BASELINE_FIXED: tuple = (("rudder_max", "rudder_max", "deg", _D, 1.0, 90.0),)
 BASELINE_PARAMETER_NAMES: dict = {row[0]: (row[1], row[3]) for row in BASELINE_PARAMETERS}
 """name -> (field, scale): field value = protocol value * scale."""
 

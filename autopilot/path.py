@@ -19,30 +19,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-_TWO_PI = 2.0 * math.pi
+from autopilot.types import MISSION_COMPLETE, Event, EventKind
+from navlib.angles import wrap_pi as wrap_angle
 
 #: Legs shorter than this are degenerate (two coincident waypoints): they have no direction of
 #: their own and are passed as soon as they become active. m. A numerical guard, not a tunable.
 DEGENERATE_LEG_LENGTH_M = 1e-6
-
-
-def wrap_angle(angle: float) -> float:
-    """Wrap an angle to (-pi, pi].
-
-    Parameters
-    ----------
-    angle : float
-        Angle, rad (any finite value).
-
-    Returns
-    -------
-    float
-        The same direction in (-pi, pi], rad.
-    """
-    wrapped = math.remainder(angle, _TWO_PI)   # in [-pi, pi]
-    if wrapped <= -math.pi:
-        wrapped += _TWO_PI
-    return wrapped
 
 
 @dataclass(frozen=True)
@@ -202,8 +184,8 @@ class PathTracker:
     does. Passing the perpendicular matters on zigzag legs, where the boat may cross it up to d_c
     off the track. The guidance may also ask for turn anticipation (``anticipation`` of
     :meth:`step`): the leg is then left when its along-track distance to go is at most that many
-    metres (a fly-by turn onto the next line). Each switch emits ``"waypoint_reached:<i + 1>"``;
-    passing the last waypoint emits ``"mission_complete"`` once, after which the last leg stays
+    metres (a fly-by turn onto the next line). Each switch emits a ``WAYPOINT_REACHED`` event with ``seq = i + 1``;
+    passing the last waypoint emits ``MISSION_COMPLETE`` once, after which the last leg stays
     active and its extension beyond the last waypoint is followed (stopping is for the mode logic). Several switches may happen in one
     update (coincident waypoints, a degenerate leg).
 
@@ -308,10 +290,10 @@ class PathTracker:
                                                   anticipation if not switched else 0.0):
             old = self.leg
             x_e_carry = (old.along(north, east) - self.eta * old.scale) if self.initialised else 0.0
-            events.append(f"waypoint_reached:{self.leg_index + 1}")
+            events.append(Event(EventKind.WAYPOINT_REACHED, seq=self.leg_index + 1))
             if self.leg_index + 1 >= len(self.legs):
                 self.complete = True
-                events.append("mission_complete")
+                events.append(MISSION_COMPLETE)
                 break
             self.leg_index += 1
             switched = True

@@ -33,14 +33,19 @@ import sys
 import time
 
 from autopilot.core import CONTROLLERS, AutopilotCore, CoreConfig
-from autopilot.geodesy import geodetic_to_ned
 from autopilot.mission_plan import LOITER, RTL, SPEED, WAYPOINT, PlanItem
 from autopilot.modes import Mode
 from autopilot.parameters import ParameterStore
 from autopilot.tunables import core_configuration, parameter_definitions
+from autopilot.types import EventKind
+from autopilot.vehicle_adapter import VehicleAdapter
 from mavlink_bridge import links as mlinks
 from mavlink_bridge import vehicle_link as vl
+from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
+    MAV_AUTOPILOT_GENERIC, MAV_MODE_FLAG_SAFETY_ARMED, MAV_TYPE_SURFACE_BOAT)
 from mavlink_bridge.mission import MissionStore
+from navlib.geodesy import geodetic_to_ned
+from navlib.persistence import atomic_write_text
 
 #: Real time: heartbeats, ground-station traffic and link checks are not started when the next
 #: control step is due within this, s, so that they never delay it (jitter).
@@ -50,8 +55,6 @@ SIM_CLOCK_LOSS_S = 1.0
 #: A time stamp this far behind the last one means the boat's time base restarted, s.
 TIME_RESET_S = 1.0
 #: HEARTBEAT identity on the vehicle link (docs/vehicle-link.md section 2).
-MAV_TYPE_SURFACE_BOAT = 11
-MAV_AUTOPILOT_GENERIC = 0
 
 # MAV_CMD numbers of the mission items the core sails.
 _CMD_WAYPOINT, _CMD_LOITER_UNLIM, _CMD_RTL, _CMD_CHANGE_SPEED = 16, 17, 20, 178
@@ -200,7 +203,7 @@ class LoopStats:
         return out
 
 
-class AutopilotProcess:
+class AutopilotProcess(VehicleAdapter):
     """The loop. See the module docstring."""
 
     def __init__(self, args, log=sys.stderr):
@@ -288,7 +291,7 @@ class AutopilotProcess:
         try:
             with open(self._state_path, encoding="utf-8") as fh:
                 st = json.load(fh)
-            self.core.armed = bool(st.get("armed", False))
+            self.core.arm(bool(st.get("armed", False)))
             self.core.set_mode(int(st.get("mode", Mode.HOLD)))
             self.say(f"restored mode {Mode(self.core.mode).name}, "
                      f"{'armed' if self.core.armed else 'disarmed'}, mission item "
@@ -298,17 +301,13 @@ class AutopilotProcess:
         except (OSError, ValueError, TypeError) as exc:
             self.say(f"ignoring unreadable {self._state_path}: {exc}")
         if self.args.auto and self.mission_store.items:
-            self.core.armed = True
+            self.core.arm(True)
             self.core.set_mode(Mode.AUTO)
             self._save_state()
 
     def _save_state(self):
-        tmp = self._state_path + ".tmp"
-        with open(tmp, "w", encoding="utf-8") as fh:
-            json.dump({"mode": int(self.core.mode), "armed": bool(self.core.armed)}, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, self._state_path)
+        atomic_write_text(self._state_path, json.dumps({"mode": int(self.core.mode),
+                                                        "armed": bool(self.core.armed)}))
 
     def _load_mission(self, initial=False):
         items = self.mission_store.items
@@ -321,8 +320,7 @@ class AutopilotProcess:
 
     def _set_home(self, lat, lon):
         self.home = (lat, lon)
-        self.core.config.home_lat_deg, self.core.config.home_lon_deg = lat, lon
-        self.core.navigation.set_home(lat, lon)
+        self.core.set_home(lat, lon)
         from mavlink_bridge.mission import HomePosition
         self.mission_store.set_home(HomePosition.from_degrees(lat, lon))
         self._load_mission()
@@ -340,95 +338,6 @@ class AutopilotProcess:
         print(f"autopilot: {text}", file=self.log, flush=True)
         if self.gcs is not None:
             self.gcs.statustext(severity, text)
-
-    # --- the vehicle-object interface used by autopilot/gcs.py (docs/architecture.md) -------
-    @property
-    def mode(self):
-        return int(self.core.mode)
-
-    @property
-    def armed(self):
-        return self.core.armed
-
-    @property
-    def nav(self):
-        return self.core.last_nav
-
-    @property
-    def guidance(self):
-        return self.core.last_guidance
-
-    @property
-    def output(self):
-        return self.core.last_output
-
-    @property
-    def failsafe(self):
-        if self.vehicle_lost is not None:
-            return "vehicle link"
-        return self.core.failsafe_reason
-
-    def boot_time_s(self):
-        return time.monotonic() - self.t0
-
-    def sensor_health(self):
-        nav = self.core.last_nav
-        def h(age, limit):
-            return (math.isfinite(age), math.isfinite(age) and age <= limit)
-        if nav is None:
-            return {k: (False, False) for k in ("gps", "ahrs", "anemometer", "vehicle link")}
-        return {"gps": h(nav.gps_age_s, vl.GPS_STALE_S), "ahrs": h(nav.ahrs_age_s, vl.ATTITUDE_STALE_S),
-                "anemometer": h(nav.wind_age_s, vl.WIND_STALE_S),
-                "vehicle link": (self.vehicle.has_peer if hasattr(self.vehicle, "has_peer") else True,
-                                 self.vehicle_lost is None)}
-
-    def request_mode(self, mode):
-        if not self.core.set_mode(mode):
-            return 4  # MAV_RESULT_FAILED? DENIED is 2; unsupported mode: ArduPilot answers FAILED
-        self._save_state()
-        self.say(f"mode {Mode(self.core.mode).name}")
-        return 0
-
-    def request_arm(self, arm, force=False):
-        if arm and self.home is None and not force:
-            return 1  # TEMPORARILY_REJECTED until home (first GPS fix) is known
-        self.core.armed = bool(arm)
-        self._save_state()
-        self.say("armed" if arm else "disarmed")
-        return 0
-
-    def start_mission(self, first=0, last=0):
-        if not self.mission_store.items:
-            return 2  # DENIED: no mission
-        if first:
-            self.set_mission_current(first)
-        self.core.armed = True
-        self.core.set_mode(Mode.AUTO)
-        self._save_state()
-        self.say("mission started")
-        return 0
-
-    def set_mission_current(self, seq):
-        try:
-            self.mission_store.set_current(int(seq))
-        except ValueError:
-            return False
-        self.core.set_current(int(seq))
-        return True
-
-    def set_speed(self, speed_mps=None):
-        """DO_CHANGE_SPEED as a command: the set speed now (None: back to the mission's)."""
-        if not self.core.set_speed(speed_mps):
-            return 2  # MAV_RESULT_DENIED
-        self.say(f"set speed {speed_mps:.2f} m/s" if speed_mps is not None else
-                 "set speed: the mission's")
-        return 0
-
-    def manual_input(self, rudder_norm, sheet_norm):
-        self.core.manual_input(rudder_norm, sheet_norm, self._core_time())
-
-    def mission_changed(self, *args):
-        self._load_mission()
 
     # --- the loop ----------------------------------------------------------------------------
     def _core_time(self):
@@ -470,54 +379,56 @@ class AutopilotProcess:
     def _step(self, t, frame):
         start = time.monotonic()
         prev_fs = self.core.failsafe_reason
-        out = self.core.step(t)
+        status = self.core.step(t)
+        out = status.output
         self.vehicle.send(vl.ActuatorCommandRecord(max(0.0, t), frame, out.rudder, out.sheet))
         end = time.monotonic()
         self.stats.record(start, end, self.period)
-        self._after_step(t, frame, out, prev_fs)
+        self._after_step(t, frame, status, prev_fs)
 
-    def _after_step(self, t, frame, out, prev_fs):
+    def _after_step(self, t, frame, status, prev_fs):
         core = self.core
-        for ev in core.events:
-            if ev.startswith("waypoint_reached:"):
-                seq = int(ev.split(":", 1)[1])
-                self.say(f"reached waypoint {seq}")
+        out = status.output
+        for ev in status.events:
+            kind = ev.kind
+            if kind is EventKind.WAYPOINT_REACHED:
+                self.say(f"reached waypoint {ev.seq}")
                 if self.gcs is not None:
-                    self.gcs.mission_item_reached(seq)
-            elif ev in ("tack", "gybe"):
-                self.say(ev)
-            elif ev == "irons":
+                    self.gcs.mission_item_reached(ev.seq)
+            elif kind in (EventKind.TACK, EventKind.GYBE):
+                self.say(kind.value)
+            elif kind is EventKind.IRONS:
                 self.say("in irons: sheet eased, bearing away to build speed", 4)
-            elif ev == "irons_recovered":
+            elif kind is EventKind.IRONS_RECOVERED:
                 self.say("out of irons: speed built, back on course")
-            elif ev == "tack_failed":
+            elif kind is EventKind.TACK_FAILED:
                 self.say("tack failed: back to the old board", 4)
-            elif ev == "mission_complete":
+            elif kind is EventKind.MISSION_COMPLETE:
                 self.say("mission complete")
                 self._save_state()
-            elif ev.startswith("failsafe:"):
-                self.say(f"failsafe ({ev.split(':', 1)[1]}): rudder centred, sail eased", 2)
-            elif ev == "failsafe_cleared":
+            elif kind is EventKind.FAILSAFE:
+                self.say(f"failsafe ({ev.reason}): rudder centred, sail eased", 2)
+            elif kind is EventKind.FAILSAFE_CLEARED:
                 self.say("failsafe cleared: sensors back", 5)
-            elif ev == "wind_fallback":
+            elif kind is EventKind.WIND_FALLBACK:
                 self.say(f"anemometer stale: sailing on the last true-wind estimate for up to "
                          f"{core.config.wind_fallback_s:g} s", 4)
-            elif ev == "wind_fallback_end":
-                back = core.last_nav.wind_age_s <= core.navigation.config.wind_timeout_s
+            elif kind is EventKind.WIND_FALLBACK_END:
+                back = status.nav.wind_age_s <= core.navigation.config.wind_timeout_s
                 self.say("anemometer fallback ended" + (": anemometer back" if back else ""), 5)
-            elif ev in ("rtl", "loiter", "home_reached"):
-                self.say(ev.replace("_", " "))
+            elif kind in (EventKind.RTL, EventKind.LOITER, EventKind.HOME_REACHED):
+                self.say(kind.value.replace("_", " "))
                 self._save_state()
-        seq = core.runner.current_seq
+        seq = status.current_seq
         if self.mission_store.items and seq != self.mission_store.current:
             # A seq the store does not hold (a mission replaced meanwhile) is not persisted.
             with contextlib.suppress(ValueError):
                 self.mission_store.set_current(seq)
         if self._log_fh:
-            g, nav = core.last_guidance, core.last_nav
+            g, nav = status.guidance, status.nav
             sig = out.signals
             self._log.writerow([
-                f"{t:.6g}", frame, int(core.mode), int(core.armed),
+                f"{t:.6g}", frame, int(status.mode), int(status.armed),
                 *(f"{v:.6g}" for v in ((nav.north, nav.east, nav.heading, nav.heel, nav.surge,
                                          nav.sway) if nav else (math.nan,) * 6)),
                 f"{g.heading_ref:.6g}" if g else "nan", g.zone if g else "none",
@@ -527,7 +438,7 @@ class AutopilotProcess:
                 f"{sig.get('lambda_gu', math.nan):.6g}", f"{sig.get('lambda_gr', math.nan):.6g}",
                 f"{nav.true_wind_speed:.6g}" if nav else "nan",
                 f"{nav.true_wind_from:.6g}" if nav else "nan",
-                core.failsafe_reason or "", ";".join(core.events)])
+                status.failsafe or "", ";".join(map(str, status.events))])
 
     def _wait(self, timeout):
         fds = [f for f in [self.vehicle.fileno()] + (self.gcs.filenos() if self.gcs else [])
@@ -573,7 +484,7 @@ class AutopilotProcess:
                     next_deadline += missed * self.period
             if not self.sim_clock and next_deadline - time.monotonic() < BACKGROUND_GUARD_S:
                 continue                 # the control step is due soon: background work waits
-            self.vehicle_hb.set_state(base_mode=(128 if self.core.armed else 0),
+            self.vehicle_hb.set_state(base_mode=(MAV_MODE_FLAG_SAFETY_ARMED if self.core.armed else 0),
                                       custom_mode=int(self.core.mode))
             self.vehicle_hb.update(now)
             if self.gcs is not None:

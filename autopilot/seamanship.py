@@ -9,7 +9,7 @@ eases the sheet, lets the bow fall off on the side it is already on (no tack), b
 reach, then comes back to the course. This module does that, and decides when a tack has the way
 on it needs, from the boat's polar rather than a fixed speed.
 
-:class:`Seamanship` is owned by the guidance (``autopilot.guidance._GuidanceBase``). Each period
+:class:`Seamanship` is owned by the guidance (``autopilot.guidance_base.GuidanceBase``). Each period
 it sees the navigation state and the guidance law's heading, and returns the heading to sail and a
 sheet ease fraction for the controller (``GuidanceOutput.sail_ease``):
 
@@ -43,6 +43,9 @@ from __future__ import annotations
 import math
 
 from autopilot.polar import SpeedPolar
+from autopilot.types import IRONS as IRONS_EVENT
+from autopilot.types import IRONS_RECOVERED, TACK_FAILED
+from navlib.angles import wrap_pi
 
 SAILING, IRONS, BUILDING = "sailing", "irons", "building"
 
@@ -54,9 +57,6 @@ _BEAR_AWAY_EASE = 0.5                   # fraction of the attack angle eased the
 _BUILD_FREE = math.radians(15.0)        # building speed this far off the boards
 _FALLING_OFF = math.radians(10.0)       # bow this much further off over IRONS_TIME: not irons
 
-
-def _wrap(angle: float) -> float:
-    return math.remainder(angle, 2.0 * math.pi)
 
 
 class Seamanship:
@@ -163,10 +163,10 @@ class Seamanship:
             changed = self.state != SAILING
             self.reset()
             return heading_ref, 0.0, changed
-        off = _wrap(heading - wind_from)          # > 0: bow clockwise of the wind
+        off = wrap_pi(heading - wind_from)          # > 0: bow clockwise of the wind
         in_cone = abs(off) < p.no_go_angle
         slow = speed < self.irons_speed(true_wind_speed)
-        stalled = (abs(_wrap(heading_ref - heading)) > _STALL_HEADING_ERROR
+        stalled = (abs(wrap_pi(heading_ref - heading)) > _STALL_HEADING_ERROR
                    and abs(yaw_rate) < _STALL_YAW_RATE)
         # The tack being watched: complete once the bow is across the wind on the new side.
         if self._tack is not None:
@@ -176,7 +176,7 @@ class Seamanship:
             elif time_s - start > p.tack_timeout:
                 self._tack = None
                 self.tack_failed = True
-                events.append("tack_failed")
+                events.append(TACK_FAILED)
         # Not while the bow is falling off: the boat coming out by itself (a start head to wind,
         # the end of a slow tack) has its bow further from the wind at the end of IRONS_TIME
         # than at its start by _FALLING_OFF (the yaw rate itself swings with every wave).
@@ -197,10 +197,10 @@ class Seamanship:
                 if self._tack is not None:
                     self._tack = None
                     self.tack_failed = True
-                    events.append("tack_failed")
+                    events.append(TACK_FAILED)
                 self._enter(IRONS, time_s)
                 self.side = 1 if off >= 0.0 else -1
-                events.append("irons")
+                events.append(IRONS_EVENT)
                 changed = True
         if self.state == IRONS:
             # The side is kept (a seaway swings the bow +-20 deg about the wind; following it
@@ -220,7 +220,7 @@ class Seamanship:
             built = speed >= need
             if built or time_s - self._state_since > p.irons_build_timeout:
                 self._enter(SAILING, time_s)
-                events.append("irons_recovered")
+                events.append(IRONS_RECOVERED)
                 changed = True
             elif in_cone and slow:
                 self._enter(IRONS, time_s)       # lost it again: ease and fall off
@@ -229,20 +229,20 @@ class Seamanship:
             # reach the boat crossed a 40 m corridor before it had the way to tack. The sheet
             # comes in once the bow is out of the cone (later, the boat lost the way it had).
             angle = self.upwind_board_angle(true_wind_speed) + _BUILD_FREE
-            heading_ref = _wrap(wind_from + self.side * angle)
+            heading_ref = wrap_pi(wind_from + self.side * angle)
         if self.state in (SAILING, BUILDING):
             # Bearing away slowly (after a tack, at a start, building): with the bow near the
             # wind, the boat under the tack speed and the heading asked for further off the wind,
             # half the sail's attack goes, so its weather helm does not hold the bow up against
             # the rudder.
             ease = 0.0
-            ref_off = _wrap(heading_ref - wind_from)
+            ref_off = wrap_pi(heading_ref - wind_from)
             if (speed < self.tack_speed(true_wind_speed)
                     and abs(off) < p.no_go_angle + _FALL_OFF_MARGIN
                     and ref_off * off > 0.0 and abs(ref_off) > abs(off) + _BEAR_AWAY_ERROR):
                 ease = _BEAR_AWAY_EASE
             return heading_ref, ease, changed
-        heading_out = _wrap(wind_from + self.side * (p.no_go_angle + p.irons_bear_away))
+        heading_out = wrap_pi(wind_from + self.side * (p.no_go_angle + p.irons_bear_away))
         ease = 1.0 if self.state == IRONS else 0.0
         return heading_out, ease, changed
 

@@ -26,53 +26,28 @@ MAVLink's ``common.xml``.
 """
 from __future__ import annotations
 
-import contextlib
 import json
 import logging
 import math
 import os
-import tempfile
 import threading
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Iterable, Optional, Sequence
 
-# ---------------------------------------------------------------------------------------------
-# MAVLink numbers (common.xml).
-# ---------------------------------------------------------------------------------------------
-MAV_CMD_NAV_WAYPOINT = 16
-MAV_CMD_NAV_LOITER_UNLIM = 17
-MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
-MAV_CMD_DO_CHANGE_SPEED = 178
+from navlib.persistence import atomic_write_text, set_aside
+from .dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
+    MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_GLOBAL, MAV_FRAME_MISSION,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_GLOBAL_INT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    MAV_FRAME_GLOBAL_TERRAIN_ALT, MAV_FRAME_GLOBAL_TERRAIN_ALT_INT, MAV_MISSION_TYPE_MISSION,
+    MAV_MISSION_TYPE_FENCE, MAV_MISSION_TYPE_RALLY, MAV_MISSION_TYPE_ALL,
+    MAV_MISSION_ACCEPTED, MAV_MISSION_ERROR, MAV_MISSION_UNSUPPORTED_FRAME,
+    MAV_MISSION_UNSUPPORTED, MAV_MISSION_NO_SPACE, MAV_MISSION_INVALID,
+    MAV_MISSION_INVALID_PARAM1, MAV_MISSION_INVALID_PARAM2, MAV_MISSION_INVALID_PARAM3,
+    MAV_MISSION_INVALID_PARAM4, MAV_MISSION_INVALID_PARAM5_X, MAV_MISSION_INVALID_PARAM6_Y,
+    MAV_MISSION_INVALID_PARAM7, MAV_MISSION_INVALID_SEQUENCE, MAV_MISSION_DENIED,
+    MAV_MISSION_OPERATION_CANCELLED)
 
-MAV_FRAME_GLOBAL = 0
-MAV_FRAME_MISSION = 2
-MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
-MAV_FRAME_GLOBAL_INT = 5
-MAV_FRAME_GLOBAL_RELATIVE_ALT_INT = 6
-MAV_FRAME_GLOBAL_TERRAIN_ALT = 10
-MAV_FRAME_GLOBAL_TERRAIN_ALT_INT = 11
-
-MAV_MISSION_TYPE_MISSION = 0
-MAV_MISSION_TYPE_FENCE = 1
-MAV_MISSION_TYPE_RALLY = 2
-MAV_MISSION_TYPE_ALL = 255
-
-MAV_MISSION_ACCEPTED = 0
-MAV_MISSION_ERROR = 1
-MAV_MISSION_UNSUPPORTED_FRAME = 2
-MAV_MISSION_UNSUPPORTED = 3
-MAV_MISSION_NO_SPACE = 4
-MAV_MISSION_INVALID = 5
-MAV_MISSION_INVALID_PARAM1 = 6
-MAV_MISSION_INVALID_PARAM2 = 7
-MAV_MISSION_INVALID_PARAM3 = 8
-MAV_MISSION_INVALID_PARAM4 = 9
-MAV_MISSION_INVALID_PARAM5_X = 10
-MAV_MISSION_INVALID_PARAM6_Y = 11
-MAV_MISSION_INVALID_PARAM7 = 12
-MAV_MISSION_INVALID_SEQUENCE = 13
-MAV_MISSION_DENIED = 14
-MAV_MISSION_OPERATION_CANCELLED = 15
 
 #: ``MAV_MISSION_RESULT`` value -> enum name, for messages and exceptions.
 MISSION_RESULT_NAMES = {
@@ -580,21 +555,7 @@ class MissionStore:
         if self.path is None:
             return
         text = json.dumps(self._document(items, current, home), indent=1, allow_nan=False)
-        directory = os.path.dirname(os.path.abspath(self.path))
-        os.makedirs(directory, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=os.path.basename(self.path) + ".", suffix=".tmp",
-                                   dir=directory)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(text + "\n")
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, self.path)
-        except BaseException:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
-            raise
-        _fsync_directory(directory)
+        atomic_write_text(self.path, text + "\n")
 
     def _load(self) -> None:
         try:
@@ -609,7 +570,7 @@ class MissionStore:
             self.load_error = f"{self.path}: unreadable mission file ({exc}); kept as {corrupt}"
             self._log.error("%s; starting with an empty mission", self.load_error)
             try:
-                os.replace(self.path, corrupt)
+                set_aside(self.path)
             except OSError as rename_error:
                 self._log.error("%s: cannot keep the bad file as %s: %s", self.path, corrupt,
                                 rename_error)
@@ -643,16 +604,3 @@ class MissionStore:
             home = HomePosition(int(home["latitude_e7"]), int(home["longitude_e7"]),
                                 float(home["altitude_m"]))  # ValueError if out of range
         return items, current, home
-
-
-def _fsync_directory(directory: str) -> None:
-    """Make a rename durable (POSIX); a no-op where directories cannot be opened."""
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        with contextlib.suppress(OSError):
-            os.fsync(fd)
-    finally:
-        os.close(fd)

@@ -247,7 +247,7 @@ class JsonBackend:
     max_time_s : float or None
         Stop after this much simulation time, s.
     truth_path, stats_path : str or None
-        The truth CSV (``sitl.process.TRUTH_COLUMNS``) and the run statistics JSON written at exit.
+        The truth CSV (``sitl.truth_log.TRUTH_COLUMNS``) and the run statistics JSON written at exit.
     """
 
     def __init__(self, make_simulation, servo_map, port=JSON_PORT, control_rate_hz=10.0,
@@ -304,7 +304,7 @@ class JsonBackend:
         if self._truth_fh is not None:
             self._truth_fh.close()
             self._truth_fh = None
-        from sitl.process import open_truth_log
+        from sitl.truth_log import open_truth_log
         self._truth_fh, self._truth = open_truth_log(self.truth_path)
 
     def _apply_servos(self, pwm):
@@ -329,7 +329,7 @@ class JsonBackend:
 
     def _write_truth(self):
         if self._truth_fh is not None:
-            from sitl.process import truth_row
+            from sitl.truth_log import truth_row
             self._truth.writerow(truth_row(self.sim, self.last_count or 0))
 
     def _held_record(self):
@@ -503,3 +503,19 @@ def main(args, make_simulation, rate, max_time) -> int:
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGUSR1, _release)
     return backend.run()
+
+
+def add_arguments(parser) -> None:
+    """The SITL command line's options for this backend (``python -m sitl --help``)."""
+    j = parser.add_argument_group("ArduPilot JSON physics backend (docs/ardupilot.md)")
+    j.add_argument("--ardupilot-json", action="store_true",
+                   help="serve ArduPilot's JSON SITL protocol instead of the vehicle link: "
+                        "ardurover --model JSON:127.0.0.1 flies this yacht (UDP 9002 + 10 N)")
+    j.add_argument("--ardupilot-parm", default=None, metavar="FILE",
+                   help="ArduPilot parameter file giving the servo channels and PWM ranges "
+                        "(default missions/ardupilot/xj12.parm)")
+    j.add_argument("--json-port", type=int, default=None,
+                   help="UDP port of the JSON backend (default 9002 + 10 N)")
+    j.add_argument("--hold", action="store_true",
+                   help="keep the yacht moored at its initial state (ArduPilot's clock running) "
+                        "until SIGUSR1: the run's t = 0 is the release")

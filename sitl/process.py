@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import csv
 import json
 import math
 import os
@@ -35,15 +34,13 @@ import time
 
 from mavlink_bridge import links as mlinks
 from mavlink_bridge import vehicle_link as vl
-from sitl.environment import toward_to_from
 from sitl.sensors import SENSOR_NAMES, AhrsMeasurement, AnemometerMeasurement, GpsMeasurement
 from sitl.simulation import Simulation
+from sitl.truth_log import TRUTH_COLUMNS, open_truth_log, truth_row  # noqa: F401 (re-exported)
+from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
+    MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL)
 
 #: MAVLink HEARTBEAT identity of the board (docs/vehicle-link.md section 2).
-MAV_TYPE_ONBOARD_CONTROLLER = 18
-MAV_AUTOPILOT_INVALID = 8
-MAV_STATE_ACTIVE = 4
-MAV_STATE_CRITICAL = 5
 AUTOPILOT_COMPONENT = 1
 
 #: ``udpin``: stop sending to an address not heard from for this long, s (pymavlink keeps the
@@ -55,11 +52,6 @@ FORGET_PEER_S = 10.0
 #: rudder centred, sheet fully eased (the sail luffs), as the contract's COMMAND_STALE_S row says.
 SAFE_RUDDER_RAD = 0.0
 SAFE_SHEET_RAD = math.radians(90.0)
-
-TRUTH_COLUMNS = ("t", "north", "east", "heel", "heading", "surge", "sway", "roll_rate", "yaw_rate",
-                 "rudder", "sheet", "sail_angle", "rudder_cmd", "sheet_cmd", "wind_speed",
-                 "wind_from", "frame")
-
 
 def measurement_to_record(m):
     """The vehicle-link record of one simulated measurement (the one conversion, used by this
@@ -73,28 +65,6 @@ def measurement_to_record(m):
     if isinstance(m, AnemometerMeasurement):
         return vl.ApparentWindRecord(m.time_s, m.apparent_speed_mps, m.apparent_angle_rad)
     raise TypeError(f"not a measurement: {m!r}")
-
-
-def open_truth_log(path):
-    """``(file, csv writer)`` of a new truth CSV with its header row; ``(None, None)`` for no
-    path."""
-    if not path:
-        return None, None
-    os.makedirs(os.path.dirname(os.path.abspath(path)) or ".", exist_ok=True)
-    fh = open(path, "w", newline="", encoding="utf-8")
-    writer = csv.writer(fh)
-    writer.writerow(TRUTH_COLUMNS)
-    return fh, writer
-
-
-def truth_row(sim: Simulation, frame: int) -> list:
-    """One row of the truth CSV (``TRUTH_COLUMNS``) at the simulation's current time (also
-    written by the ArduPilot JSON backend, ``sitl/ardupilot_json.py``)."""
-    s = sim.state
-    return [f"{v:.9g}" for v in (
-        sim.time_s, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], sim.rudder.angle,
-        sim.sail.angle, sim.outputs.sail_angle, sim.rudder.command, sim.sail.command,
-        sim.env.wind_speed, toward_to_from(sim.env.wind_toward))] + [frame]
 
 
 def feedback_record(sim: Simulation) -> vl.ActuatorFeedbackRecord:
@@ -575,18 +545,8 @@ def build_parser():
     ap.add_argument("--outage", action="append", default=[], metavar="SENSOR:START_S:DURATION_S",
                     help="fault injection: silence SENSOR (gps, ahrs, anemometer) from simulation "
                          "time START_S for DURATION_S seconds (repeatable)")
-    j = ap.add_argument_group("ArduPilot JSON physics backend (docs/ardupilot.md)")
-    j.add_argument("--ardupilot-json", action="store_true",
-                   help="serve ArduPilot's JSON SITL protocol instead of the vehicle link: "
-                        "ardurover --model JSON:127.0.0.1 flies this yacht (UDP 9002 + 10 N)")
-    j.add_argument("--ardupilot-parm", default=None, metavar="FILE",
-                   help="ArduPilot parameter file giving the servo channels and PWM ranges "
-                        "(default missions/ardupilot/xj12.parm)")
-    j.add_argument("--json-port", type=int, default=None,
-                   help="UDP port of the JSON backend (default 9002 + 10 N)")
-    j.add_argument("--hold", action="store_true",
-                   help="keep the yacht moored at its initial state (ArduPilot's clock running) "
-                        "until SIGUSR1: the run's t = 0 is the release")
+    from sitl.ardupilot_json import add_arguments
+    add_arguments(ap)
     return ap
 
 

@@ -40,7 +40,13 @@ _TWO_PI = 2.0 * math.pi
 
 
 def wrap_angle(angle: float) -> float:
-    """Wrap an angle to (-pi, pi], rad."""
+    """Wrap an angle to (-pi, pi], rad.
+
+    Not :func:`navlib.angles.wrap_pi`: fmod(angle + pi) - pi rounds the angle to the ulp of pi
+    (up to 2e-16 rad off the exact remainder), and the plant's wind direction has always been
+    wrapped this way; switching changes the full-length runs' summaries at 1e-8 (recorded in
+    tests/data/identity.json). Kept until the identity baseline is recorded afresh.
+    """
     wrapped = math.fmod(angle + math.pi, _TWO_PI)
     if wrapped <= 0.0:
         wrapped += _TWO_PI

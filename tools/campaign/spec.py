@@ -1,10 +1,7 @@
-"""Campaign specifications: read, validate and expand a campaign YAML into its runs.
-
-The format is documented in ``docs/campaigns.md``; examples are in ``missions/campaigns/``.
-Everything is checked before anything runs: an unknown key, an unknown parameter, an empty list
-or grid, an out-of-range value raises :class:`SpecError` whose message starts with the offending
-key (``wind.speeds_mps[2]: ...``).
-"""
+"""Campaign specifications: read, validate and expand a campaign YAML into its runs
+(format: ``docs/campaigns.md``; examples: ``missions/campaigns/``). Everything is checked before
+anything runs: a bad key, parameter, list or value raises :class:`SpecError` whose message starts
+with the offending key (``wind.speeds_mps[2]: ...``)."""
 from __future__ import annotations
 
 import copy
@@ -18,15 +15,11 @@ import os
 import yaml
 
 from sitl.scenario import ScenarioError, load_scenario
-from tools.ardupilot import CONTROLLERS as ARDUPILOT_CONTROLLERS
+from tools.ardupilot import CONTROLLERS as ARDUPILOT_NAMES   # ArduPilot's SITL, tuned or stock
 
-#: The controllers whose gains are ArduPilot's parameter files, not the project's gains:
-#: ArduPilot Rover's SITL with the tuned or the stock parameters (tools/ardupilot.py).
-ARDUPILOT_NAMES = ARDUPILOT_CONTROLLERS
 #: Controller names a campaign may list: those of ``autopilot.core.CONTROLLERS`` and ArduPilot's.
 CONTROLLER_NAMES = ("paper", "baseline") + ARDUPILOT_NAMES
-#: Start states: the scenario's own initial state, or one made from the run's wind.
-START_STATES = ("scenario", "head_to_wind", "port_tack", "starboard_tack")
+START_STATES = ("scenario", "head_to_wind", "port_tack", "starboard_tack")  #: or from the wind
 
 TOP_KEYS = ("name", "description", "scenarios", "controllers", "wind", "sea_states", "gusts",
             "seeds", "start_states", "start", "overrides", "max_time_s", "wall_timeout_s")
@@ -282,13 +275,11 @@ def _check_params(_sc_info, controller, guidance, gains):
     from autopilot.guidance import GuidanceParams
 
     gp = GuidanceParams.from_dict(guidance)
-    if controller in ARDUPILOT_NAMES:
-        if gains:
-            raise ValueError("ArduPilot's gains are its parameter files (missions/ardupilot/), "
-                             "not campaign overrides")
-        return gp
-    cls = PaperControllerParams if controller == "paper" else BaselineControllerParams
-    cls.from_dict(gains)
+    if controller in ARDUPILOT_NAMES and gains:
+        raise ValueError("ArduPilot's gains are its parameter files (missions/ardupilot/)")
+    if controller not in ARDUPILOT_NAMES:
+        cls = PaperControllerParams if controller == "paper" else BaselineControllerParams
+        cls.from_dict(gains)
     return gp
 
 
