@@ -97,6 +97,69 @@ def test_pool_and_dask_local_give_identical_tables(reference, tmp_path):
     assert table.column("wall_time_s").to_pylist() != ref.column("wall_time_s").to_pylist()
 
 
+def _descendants(pid):
+    """The PIDs of a process's children, grandchildren, ... (Linux /proc)."""
+    out, todo = set(), [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            with open(f"/proc/{p}/task/{p}/children", encoding="ascii") as fh:
+                kids = [int(k) for k in fh.read().split()]
+        except OSError:
+            continue
+        out.update(kids)
+        todo += kids
+    return out
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+            return fh.read().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="needs Linux /proc")
+def test_sigterm_stops_the_campaign_and_its_workers_at_once(tmp_path):
+    # Two long runs in flight (the rectangle in light air: minutes of wall time each): SIGTERM
+    # must end the campaign and every worker process within seconds, not after the runs.
+    spec = dict(SMALL, name="long", scenarios=[os.path.join(ROOT, "missions",
+                                                            "paper_rectangle.yaml")],
+                controllers=["paper"], wind={"speeds_mps": [4], "directions": {"from_deg": [0]}},
+                seeds=[1, 2])
+    spec_file = tmp_path / "long.yaml"
+    spec_file.write_text(yaml.safe_dump(spec))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([ROOT] + sys.path))
+    proc = subprocess.Popen([sys.executable, "-m", "tools.campaign", str(spec_file), "--out",
+                             str(tmp_path / "out"), "--workers", "2", "--quiet"],
+                            cwd=ROOT, env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 60
+        while len(_descendants(proc.pid)) < 3 and time.monotonic() < deadline:
+            assert proc.poll() is None, proc.stderr.read().decode()
+            time.sleep(0.2)
+        time.sleep(3.0)                                # the runs are under way
+        workers = _descendants(proc.pid)
+        assert len(workers) >= 3                       # the forkserver and two workers
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=6) != 0                # within seconds, not after the runs
+        deadline = time.monotonic() + 5
+        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert not [w for w in workers if _alive(w)], "worker processes outlived the campaign"
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        for w in _descendants(proc.pid):
+            try:
+                os.kill(w, signal.SIGKILL)
+            except OSError:
+                pass
+
+
 def test_interrupted_campaign_resumes_without_repeating_or_losing_runs(reference, tmp_path):
     _, ref = reference
     spec_file = tmp_path / "small.yaml"

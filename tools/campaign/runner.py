@@ -227,8 +227,24 @@ def run_pool(tasks, workers, on_row, window=None):
                 pending.clear()
                 pool.shutdown(wait=False, cancel_futures=True)
                 pool = make_pool()
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    except BaseException:
+        # Interrupted (Ctrl-C, SIGTERM) or failed: the runs in flight are abandoned at once (a
+        # shutdown that waited for them kept the campaign, or its workers, running for minutes).
+        _stop_workers(pool)
+        raise
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _stop_workers(pool):
+    """Terminate a process pool's workers and shut it down without waiting for their runs."""
+    # concurrent.futures has no public call for this; its worker processes are in _processes.
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in processes:
+        proc.join(timeout=5.0)
 
 
 #: One BLAS/OpenMP thread per worker process: each run is a scalar loop with small numpy arrays
