@@ -14,6 +14,7 @@ parameter messages to a :class:`mavlink_bridge.param_protocol.ParamServer`.
 """
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 import collections
 import logging
 import math
@@ -43,7 +44,7 @@ INT32_MAX = 2**31 - 1
 MESSAGE_ID_MAX = 2**24 - 1   # MAVLink 2 message ids are 24-bit
 
 
-class GroundStationProtocol:
+class GroundStationProtocol(ABC):
     """Serves ground stations on a set of links for the autopilot (see the module docstring).
 
     Parameters
@@ -158,11 +159,13 @@ class GroundStationProtocol:
         }
 
     # -- hooks of the vehicle side -------------------------------------------------------------
+    @abstractmethod
     def heartbeat_message(self):
-        raise NotImplementedError
+        """The vehicle's HEARTBEAT message."""
 
+    @abstractmethod
     def autopilot_version_message(self):
-        raise NotImplementedError
+        """The vehicle's AUTOPILOT_VERSION message."""
 
     def _poll_vehicle(self, now: float) -> None:
         """Called by :meth:`poll` after receiving, before the telemetry is sent."""

@@ -3,6 +3,7 @@ validation, report. Real runs of the in-process closed loop on a 300 m leg (abou
 each); the whole file takes well under a minute on 2 cores."""
 from __future__ import annotations
 
+import contextlib
 import copy
 import os
 import signal
@@ -154,10 +155,8 @@ def test_sigterm_stops_the_campaign_and_its_workers_at_once(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
         for w in _descendants(proc.pid):
-            try:
+            with contextlib.suppress(OSError):
                 os.kill(w, signal.SIGKILL)
-            except OSError:
-                pass
 
 
 def test_interrupted_campaign_resumes_without_repeating_or_losing_runs(reference, tmp_path):

@@ -29,12 +29,20 @@ class CampaignError(RuntimeError):
     """A campaign that cannot start (e.g. an output directory that already holds runs)."""
 
 
+def _relative_to_spec(path, spec_path):
+    """``path`` relative to the folder of the spec file (as is, without a spec file)."""
+    if not spec_path or not path:
+        return path
+    return os.path.relpath(os.path.abspath(path), os.path.dirname(os.path.abspath(spec_path)))
+
+
 def _write_meta(spec, out_dir, engine, n_total):
     meta = {
         "name": spec.name, "description": spec.description, "spec": spec.path,
         "spec_sha": spec.sha, "runs": n_total, "engine": engine,
         "direction_mode": spec.dir_mode, "reference_leg": spec.ref_leg,
-        "scenarios": [{"name": s.name, "file": s.path, "sha": s.sha,
+        # Scenario files as the spec names them, relative to its folder: no machine's path.
+        "scenarios": [{"name": s.name, "file": _relative_to_spec(s.path, spec.path), "sha": s.sha,
                        "leg_courses_deg": s.leg_courses_deg, "leg_lengths_m": s.leg_lengths_m}
                       for s in spec.scenarios],
         "controllers": spec.controllers, "override_keys": spec.override_keys,
