@@ -28,90 +28,82 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from autopilot.gains_io import build_params, check_ranges, load_section
+from autopilot.gains_io import build_params, load_section
 from autopilot.guidance import GuidanceParams
+from autopilot.tunable import check, parameter_names, tunable
 from autopilot.types import ControlOutput, GuidanceOutput, NavState
 
 _TWO_PI = 2.0 * math.pi
-
-
-def _deg(x: float) -> float:
-    return math.radians(x)
 
 
 @dataclass(frozen=True)
 class BaselineControllerParams:
     """ArduPilot-style parameters of :class:`BaselineController`. SI units inside (rad, rad/s).
 
-    Field comments: unit, range, default and reason; ``BASELINE_PARAMETERS`` gives the MAVLink
-    names (ArduPilot's own names where the meaning is the same), units and bounds.
+    Each field is a ``tunable``, its ground-station name ArduPilot's own where the meaning is the
+    same; sail trim and heel limiter at ArduPilot's defaults, the steering chosen for this yacht
+    (reasons in ``docs/controller.md#gains``).
     """
 
-    # --- sail trim (Sailboat parameters)
-    sail_angle_min: float = _deg(0.0)     # rad, [0, 90 deg]; SAIL_ANGLE_MIN, ArduPilot default 0
-    sail_angle_max: float = _deg(90.0)    # rad, [0, 90 deg]; SAIL_ANGLE_MAX, default 90 = sheet range
-    sail_angle_ideal: float = _deg(25.0)  # rad, [0, 90 deg]; SAIL_ANGLE_IDEAL, ArduPilot default 25
+    # --- sail trim (Sailboat parameters, ArduPilot defaults)
+    sail_angle_min: float = tunable(0.0, "deg", 0.0, 90.0, name="SAIL_ANGLE_MIN",
+                                    doc="sheet with the sail fully in (ArduPilot default)")
+    sail_angle_max: float = tunable(90.0, "deg", 0.0, 90.0, name="SAIL_ANGLE_MAX",
+                                    doc="sheet fully eased: the sail servo's range (ArduPilot default)")
+    sail_angle_ideal: float = tunable(
+        25.0, "deg", 0.0, 90.0, name="SAIL_ANGLE_IDEAL",
+        doc="ideal angle of attack: sheet = |awa| - this (ArduPilot default)")
     # --- heel limiter (SAIL_HEEL_MAX and ATC_SAIL_*; ArduPilot defaults)
-    heel_control: bool = True             # bool; ArduPilot always runs it when sailing
-    heel_p: float = 1.0                   # 1/rad (fraction of sheet range), [0, 10]; ATC_SAIL_P
-    heel_i: float = 0.1                   # 1/(rad s), [0, 10]; ATC_SAIL_I
-    heel_d: float = 0.0                   # s/rad, [0, 10]; ATC_SAIL_D
-    heel_imax: float = 1.0                # fraction of range, [0, 1]; ATC_SAIL_IMAX
-    # --- steering (ATC_STR_*), chosen for this yacht (see gains.yaml for the reasons)
-    steer_angle_p: float = 0.5            # 1/s, (0, 10]; ATC_STR_ANG_P: heading error -> turn rate
-    steer_rate_max: float = _deg(10.0)    # rad/s, (0, 1]; ATC_STR_RAT_MAX (see gains.yaml)
-    steer_accel_max: float = _deg(5.0)    # rad/s^2, (0, 10]; ATC_STR_ACC_MAX (0 = no slew limit)
-    steer_rate_ff: float = 3.0            # s/rad (normalised output per rad/s), [0, 50]; ATC_STR_RAT_FF
-    steer_rate_p: float = 3.0             # s/rad, [0, 50]; ATC_STR_RAT_P
-    steer_rate_i: float = 2.0             # 1/rad, [0, 50]; ATC_STR_RAT_I
-    steer_rate_imax: float = 0.3          # normalised, [0, 1]; ATC_STR_RAT_IMAX
-    steer_rate_d: float = 0.0             # s^2/rad, [0, 10]; ATC_STR_RAT_D
-    rudder_max: float = _deg(35.0)        # rad, (0, pi/2]; rudder end stop (output 1.0)
+    heel_control: bool = tunable(True, "bool", name="SAIL_HEEL_CTRL",
+                                 doc="run the heel limiter (ArduPilot always does when sailing)")
+    heel_p: float = tunable(1.0, "1/rad", 0.0, 10.0, name="ATC_SAIL_P",
+                            doc="heel limiter P: fraction of the sheet range per rad over the limit")
+    heel_i: float = tunable(0.1, "1/(rad s)", 0.0, 10.0, name="ATC_SAIL_I", doc="heel limiter I")
+    heel_d: float = tunable(0.0, "s/rad", 0.0, 10.0, name="ATC_SAIL_D", doc="heel limiter D")
+    heel_imax: float = tunable(1.0, "-", 0.0, 1.0, name="ATC_SAIL_IMAX",
+                               doc="heel limiter integrator bound, fraction of the sheet range")
+    # --- steering (ATC_STR_*), chosen for this yacht
+    steer_angle_p: float = tunable(0.5, "1/s", 0.01, 10.0, name="ATC_STR_ANG_P",
+                                   doc="heading error -> desired turn rate")
+    steer_rate_max: float = tunable(
+        10.0, "deg/s", 0.5, 60.0, name="ATC_STR_RAT_MAX",
+        doc="desired turn rate bound; slower, the yacht lost its way in tacks")
+    steer_accel_max: float = tunable(5.0, "deg/s/s", 0.0, 600.0, name="ATC_STR_ACC_MAX",
+                                     doc="slew limit of the desired turn rate; 0 = none")
+    steer_rate_ff: float = tunable(3.0, "s/rad", 0.0, 50.0, name="ATC_STR_RAT_FF",
+                                   doc="turn-rate feed-forward, normalised output per rad/s")
+    steer_rate_p: float = tunable(3.0, "s/rad", 0.0, 50.0, name="ATC_STR_RAT_P", doc="turn-rate P")
+    steer_rate_i: float = tunable(2.0, "1/rad", 0.0, 50.0, name="ATC_STR_RAT_I",
+                                  doc="turn-rate I: removes the weather-helm offset")
+    steer_rate_imax: float = tunable(0.3, "-", 0.0, 1.0, name="ATC_STR_RAT_IMAX",
+                                     doc="turn-rate integrator bound, fraction of the rudder range")
+    steer_rate_d: float = tunable(0.0, "s^2/rad", 0.0, 10.0, name="ATC_STR_RAT_D",
+                                  doc="turn-rate D")
+    rudder_max: float = tunable(
+        35.0, "deg", 1.0, 90.0,
+        doc="rudder end stop (output 1.0); the core passes its one rudder limit SERVO_RUD_MAX in")
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any] | None) -> "BaselineControllerParams":
-        """Build from ``{field: value}``; ``<field>_deg`` keys are in degrees. Unknown keys raise."""
+        """Build from overrides (field names, ``<angle field>_deg``, ground-station names).
+        Unknown keys raise."""
         return build_params(cls, values or {})
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> "BaselineControllerParams":
-        """Load the ``baseline`` section of a gains file (default ``autopilot/gains.yaml``)."""
+        """The defaults with the ``baseline`` overrides of a gains file (default
+        ``autopilot/gains.yaml``, which holds none)."""
         return cls.from_dict(load_section(path, "baseline"))
 
     def validate(self) -> None:
-        """Raise ``ValueError`` when a value is outside its documented range."""
-        if not isinstance(self.heel_control, bool):
-            raise ValueError("heel_control must be true or false")
-        check_ranges(self, BASELINE_PARAMETERS + BASELINE_FIXED)
+        """Raise ``ValueError`` when a value breaks its declaration."""
+        check(self)
         if self.sail_angle_min >= self.sail_angle_max:
             raise ValueError("sail_angle_min must be below sail_angle_max")
 
 
-# MAVLink parameter-protocol view (ArduPilot's own names where the meaning is the same):
-# (name, field, protocol unit, scale = field value per protocol value, minimum, maximum).
-_D = math.pi / 180.0
-BASELINE_PARAMETERS: tuple = (
-    ("SAIL_ANGLE_MIN", "sail_angle_min", "deg", _D, 0.0, 90.0),
-    ("SAIL_ANGLE_MAX", "sail_angle_max", "deg", _D, 0.0, 90.0),
-    ("SAIL_ANGLE_IDEAL", "sail_angle_ideal", "deg", _D, 0.0, 90.0),
-    ("SAIL_HEEL_CTRL", "heel_control", "bool", 1.0, 0.0, 1.0),
-    ("ATC_SAIL_P", "heel_p", "1/rad", 1.0, 0.0, 10.0),
-    ("ATC_SAIL_I", "heel_i", "1/(rad s)", 1.0, 0.0, 10.0),
-    ("ATC_SAIL_D", "heel_d", "s/rad", 1.0, 0.0, 10.0),
-    ("ATC_SAIL_IMAX", "heel_imax", "-", 1.0, 0.0, 1.0),
-    ("ATC_STR_ANG_P", "steer_angle_p", "1/s", 1.0, 0.01, 10.0),
-    ("ATC_STR_RAT_MAX", "steer_rate_max", "deg/s", _D, 0.5, 60.0),
-    ("ATC_STR_ACC_MAX", "steer_accel_max", "deg/s/s", _D, 0.0, 600.0),
-    ("ATC_STR_RAT_FF", "steer_rate_ff", "s/rad", 1.0, 0.0, 50.0),
-    ("ATC_STR_RAT_P", "steer_rate_p", "s/rad", 1.0, 0.0, 50.0),
-    ("ATC_STR_RAT_I", "steer_rate_i", "1/rad", 1.0, 0.0, 50.0),
-    ("ATC_STR_RAT_IMAX", "steer_rate_imax", "-", 1.0, 0.0, 1.0),
-    ("ATC_STR_RAT_D", "steer_rate_d", "s^2/rad", 1.0, 0.0, 10.0),
-)
-#: Checked alike, not a vehicle parameter: the rudder end stop (the core's SERVO_RUD_MAX).
-BASELINE_FIXED: tuple = (("rudder_max", "rudder_max", "deg", _D, 1.0, 90.0),)
-BASELINE_PARAMETER_NAMES: dict = {row[0]: (row[1], row[3]) for row in BASELINE_PARAMETERS}
-"""name -> (field, scale): field value = protocol value * scale."""
+#: Ground-station name -> field name of the baseline controller's vehicle parameters.
+BASELINE_PARAMETER_NAMES: dict = parameter_names(BaselineControllerParams)
 
 
 class _HeadingRateSteering:
@@ -177,7 +169,7 @@ class BaselineController:
     Parameters
     ----------
     params : BaselineControllerParams, optional
-        Default ``BaselineControllerParams()`` (= the ``baseline`` section of gains.yaml).
+        Default ``BaselineControllerParams()``, the declared defaults.
     """
 
     #: Note 12: ArduPilot's sail trim does not regulate speed, so MAS (Eq. 53) is taken about the

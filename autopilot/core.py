@@ -40,6 +40,7 @@ from autopilot.ilos import CompositeILOS
 from autopilot.mission_plan import WAYPOINT, MissionRunner, PlanItem
 from autopilot.modes import Mode
 from autopilot.navigation import NavigationEstimator
+from autopilot.tunable import tunable
 from autopilot.types import (MISSION_COMPLETE, ControlOutput, CoreStatus, Event, EventKind,
                              GuidanceOutput, NavState)
 
@@ -79,7 +80,9 @@ class FailsafeParams:
 
 @dataclass
 class CoreConfig:
-    """Configuration of :class:`AutopilotCore`."""
+    """Configuration of :class:`AutopilotCore`; the core's own vehicle parameters are its
+    ``tunable`` fields (ranges enforced by the parameter store; a direct caller such as
+    ``--speed`` is trusted)."""
 
     home_lat_deg: float
     home_lon_deg: float
@@ -88,17 +91,30 @@ class CoreConfig:
     gains: dict = field(default_factory=dict)       # controller parameter overrides
     navigation: dict = field(default_factory=dict)  # NavigationEstimator config
     failsafe: FailsafeParams = field(default_factory=FailsafeParams)
-    default_speed_mps: float = 4.0                  # set speed before any DO_CHANGE_SPEED, m/s
-    loiter_radius_m: float = 30.0                   # LOITER: stay within this distance, m
-    manual_timeout_s: float = 1.0                   # MANUAL: inputs older than this are dropped
-    rudder_max_rad: float = math.radians(35.0)      # the rudder limit (SERVO_RUD_MAX), rad
-    sheet_max_rad: float = math.radians(90.0)       # MANUAL: full-scale sheet input
-    #: Anemometer fallback: longest age of the held true-wind estimate the core still sails on
-    #: when the apparent wind is stale (GPS and AHRS fresh), s, [0, 600], default 60; 0 = no
-    #: fallback (fail safe as soon as the apparent wind is stale). 60 s: a sea breeze or gradient
-    #: wind keeps its direction within a few degrees over a minute, while a frontal shift can
-    #: turn it by tens of degrees within minutes, so holding longer would sail on a guess.
-    wind_fallback_s: float = 60.0
+    default_speed_mps: float = tunable(
+        4.0, "m/s", 0.1, 20.0, name="WP_SPEED",
+        doc="set speed u_d* before any DO_CHANGE_SPEED mission item")
+    loiter_radius_m: float = tunable(
+        30.0, "m", 5.0, 1000.0, name="LOIT_RADIUS",
+        doc="LOITER: stay within this distance of the loiter point (hold inside half of it)")
+    manual_timeout_s: float = tunable(
+        1.0, "s", 0.1, 10.0, name="MANUAL_TIMEOUT",
+        doc="MANUAL: inputs older than this are dropped (rudder centred, sail eased)")
+    rudder_max_rad: float = tunable(
+        35.0, "deg", 5.0, 35.0, name="SERVO_RUD_MAX",
+        doc="the rudder limit: both controllers saturate at it, every rudder command is clipped "
+            "to +-this; MANUAL full scale. (The vehicle link's normalisation stays at the "
+            "contract's 35 deg.)")
+    sheet_max_rad: float = tunable(
+        90.0, "deg", 10.0, 90.0, name="SERVO_SHEET_MAX",
+        doc="sheet limit (fully eased): every sheet command is clipped to [0, this]; MANUAL "
+            "full scale")
+    #: 60 s: a sea breeze or gradient wind keeps its direction within a few degrees over a
+    #: minute, while a frontal shift can turn it by tens of degrees within minutes.
+    wind_fallback_s: float = tunable(
+        60.0, "s", 0.0, 600.0, name="FS_WIND_HOLD",
+        doc="anemometer fallback: sail on the last true-wind estimate while it is at most this "
+            "old, then fail safe; 0: fail safe as soon as the apparent wind is stale")
 
 
 class AutopilotCore:

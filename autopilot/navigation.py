@@ -27,11 +27,12 @@ measurements are discarded and counted, never stored.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 from navlib.angles import wrap_pi as wrap_angle
 from navlib.filters import lowpass_gain
 from navlib.geodesy import tangent_plane_scales, wrap_longitude_deg
+from autopilot.tunable import check, from_mapping, tunable
 from autopilot.types import NavState
 
 SENSORS = ("gps", "ahrs", "wind")
@@ -39,82 +40,63 @@ SENSORS = ("gps", "ahrs", "wind")
 
 @dataclass(frozen=True)
 class NavigationConfig:
-    """Tunable parameters of the navigation estimator (all SI; defaults in brackets).
-
-    Every field is declared with its unit, its accepted range and its default; ``__post_init__``
-    enforces the ranges.
-    """
+    """Tunable parameters of the navigation estimator (SI), each a ``tunable``; the three
+    staleness timeouts are vehicle parameters (read at start), the rest set in scenarios."""
 
     # --- staleness (failsafe-relevant, see docs/navigation.md) ---
-    gps_timeout_s: float = 1.0            # s, (0, 60], [1.0]: a valid fix older than this is stale
-    ahrs_timeout_s: float = 0.5           # s, (0, 60], [0.5]: attitude older than this is stale
-    wind_timeout_s: float = 2.0           # s, (0, 60], [2.0]: apparent wind older than this is stale
-
+    gps_timeout_s: float = tunable(1.0, "s", 0.1, 60.0, name="FS_GPS_TIMEOUT",
+                                   reboot_required=True,
+                                   doc="failsafe when the GPS fix is older than this")
+    ahrs_timeout_s: float = tunable(0.5, "s", 0.1, 60.0, name="FS_AHRS_TIMEOUT",
+                                    reboot_required=True,
+                                    doc="failsafe when the attitude is older than this")
+    wind_timeout_s: float = tunable(
+        2.0, "s", 0.1, 60.0, name="FS_WIND_TIMEOUT", reboot_required=True,
+        doc="the apparent wind is stale when older than this (then the wind fallback, "
+            "FS_WIND_HOLD)")
     # --- position ---
-    position_prediction_horizon_s: float = 2.0   # s, [0, 30], [2.0]: longest dead-reckoning span
-    gps_latency_s: float = 0.0            # s, [0, 2], [0.0]: a fix describes time_s - latency;
-    #                                       0 = no latency compensation (the default). Only for
-    #                                       receivers stamping the reception time: the SITL stamps
-    #                                       the sample instant, so keep 0 there
-
+    position_prediction_horizon_s: float = tunable(
+        2.0, "s", 0.0, 30.0, doc="longest dead-reckoning span of the last fix")
+    gps_latency_s: float = tunable(
+        0.0, "s", 0.0, 2.0,
+        doc="a fix describes time_s - this; 0 = no compensation (the SITL stamps the sample "
+            "instant; only for receivers stamping the reception time)")
     # --- attitude ---
-    attitude_prediction_horizon_s: float = 0.2   # s, [0, 2], [0.2]: longest propagation of heel and
-    #                                              heading with the measured rates (0 = hold)
-
+    attitude_prediction_horizon_s: float = tunable(
+        0.2, "s", 0.0, 2.0,
+        doc="longest propagation of heel and heading with the measured rates (0 = hold)")
     # --- body velocity ---
-    velocity_time_constant_s: float = 0.5  # s, [0, 10], [0.5]: first-order filter on (u, v cos phi)
-    #                                        at the GPS rate; 0 = no filtering
-    cog_min_speed_mps: float = 0.3        # m/s, [0, 5], [0.3]: below this SOG the COG is ignored:
-    #                                       u = sog, v = 0
-    cog_full_speed_mps: float = 0.8       # m/s, (cog_min_speed_mps, 10], [0.8]: above this SOG the
-    #                                       COG is used fully; linear fade in between
-
+    velocity_time_constant_s: float = tunable(
+        0.5, "s", 0.0, 10.0,
+        doc="first-order filter on (u, v cos phi) at the GPS rate; 0 = none")
+    cog_min_speed_mps: float = tunable(
+        0.3, "m/s", 0.0, 5.0, doc="below this SOG the COG is ignored: u = sog, v = 0")
+    cog_full_speed_mps: float = tunable(
+        0.8, "m/s", 0.0, 10.0,
+        doc="above this SOG (> cog_min_speed_mps) the COG is used fully; linear fade in between")
     # --- true wind ---
-    true_wind_time_constant_s: float = 6.0   # s, [0, 120], [6.0]: low-pass of the NED true-wind
-    #                                          vector; 0 = no filtering
-    wind_sensor_x_m: float = 0.0          # m, [-30, 30], [0.0]: x_s, sail CoE (X&J Table II); the
-    #                                       SITL reports the apparent wind there
-    wind_sensor_y_m: float = 0.0          # m, [-10, 10], [0.0]: y_s (X&J Table II)
-    wind_sensor_z_m: float = -11.58       # m, [-60, 0], [-11.58]: z_s, above the CG (z down)
-    max_heel_for_projection_rad: float = math.pi / 3.0   # rad, (0, 1.4], [pi/3]: the heel used in
-    #                                       the divisions by cos(phi) is clamped to +- this
+    true_wind_time_constant_s: float = tunable(
+        6.0, "s", 0.0, 120.0, doc="low-pass of the NED true-wind vector; 0 = none")
+    wind_sensor_x_m: float = tunable(
+        0.0, "m", -30.0, 30.0,
+        doc="x_s of the anemometer, the sail's centre of effort (X&J Table II), where the SITL "
+            "reports the apparent wind")
+    wind_sensor_y_m: float = tunable(0.0, "m", -10.0, 10.0, doc="y_s of the anemometer")
+    wind_sensor_z_m: float = tunable(-11.58, "m", -60.0, 0.0,
+                                     doc="z_s of the anemometer, above the CG (z down)")
+    max_heel_for_projection_rad: float = tunable(
+        math.pi / 3.0, "rad", 0.01, 1.4,
+        doc="the heel used in the divisions by cos(phi) is clamped to +- this")
 
     def __post_init__(self) -> None:
-        ranges = {
-            "gps_timeout_s": (0.0, 60.0, False),
-            "ahrs_timeout_s": (0.0, 60.0, False),
-            "wind_timeout_s": (0.0, 60.0, False),
-            "position_prediction_horizon_s": (0.0, 30.0, True),
-            "gps_latency_s": (0.0, 2.0, True),
-            "attitude_prediction_horizon_s": (0.0, 2.0, True),
-            "velocity_time_constant_s": (0.0, 10.0, True),
-            "cog_min_speed_mps": (0.0, 5.0, True),
-            "cog_full_speed_mps": (0.0, 10.0, False),
-            "true_wind_time_constant_s": (0.0, 120.0, True),
-            "wind_sensor_x_m": (-30.0, 30.0, True),
-            "wind_sensor_y_m": (-10.0, 10.0, True),
-            "wind_sensor_z_m": (-60.0, 0.0, True),
-            "max_heel_for_projection_rad": (0.0, 1.4, False),
-        }
-        for name, (low, high, low_inclusive) in ranges.items():
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f"navigation config {name} = {value!r} is not a finite number")
-            above_low = value >= low if low_inclusive else value > low
-            if not above_low or value > high:
-                bracket = "[" if low_inclusive else "("
-                raise ValueError(f"navigation config {name} = {value!r} outside {bracket}{low}, {high}]")
+        check(self)
         if self.cog_full_speed_mps <= self.cog_min_speed_mps:
             raise ValueError("navigation config cog_full_speed_mps must exceed cog_min_speed_mps")
 
     @classmethod
     def from_mapping(cls, mapping: dict) -> "NavigationConfig":
         """Build from a dict (e.g. a YAML section); unknown keys are an error."""
-        known = {f.name for f in fields(cls)}
-        unknown = set(mapping) - known
-        if unknown:
-            raise ValueError(f"unknown navigation config keys: {sorted(unknown)}")
-        return cls(**{key: float(value) for key, value in mapping.items()})
+        return cls(**from_mapping(cls, mapping))
 
 
 def _as_config(config) -> NavigationConfig:

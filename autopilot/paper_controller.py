@@ -29,7 +29,7 @@ class PaperController:
     Parameters
     ----------
     params : PaperControllerParams, optional
-        Gains and fits; default ``PaperControllerParams()`` (= ``autopilot/gains.yaml``).
+        Gains and fits; default ``PaperControllerParams()``, the declared defaults.
     guidance_params : autopilot.guidance.GuidanceParams, optional
         The guidance's parameters, the one source of k_x (``along_track_gain``, Eqs. 21, 32),
         theta_max (``no_go_angle``) and vartheta_max (``dead_run_angle``, both Eq. 31); default

@@ -257,18 +257,11 @@ class AutopilotProcess(VehicleAdapter):
     def _core_settings(self, navigation=False):
         """CoreConfig keywords from the parameter store (and ``--speed``, which wins)."""
         sec = core_configuration(self.parameter_store.values())
-        core = sec["core"]
-        out = {"guidance": sec["guidance"], "gains": sec[self.args.controller],
-               "default_speed_mps": (self.args.speed if self.args.speed is not None
-                                     else core["WP_SPEED"]),
-               "loiter_radius_m": core["LOIT_RADIUS"], "manual_timeout_s": core["MANUAL_TIMEOUT"],
-               "wind_fallback_s": core["FS_WIND_HOLD"],
-               "rudder_max_rad": math.radians(core["SERVO_RUD_MAX"]),
-               "sheet_max_rad": math.radians(core["SERVO_SHEET_MAX"])}
+        out = {"guidance": sec["guidance"], "gains": sec[self.args.controller], **sec["core"]}
+        if self.args.speed is not None:
+            out["default_speed_mps"] = self.args.speed
         if navigation:       # read at start only (reboot_required)
-            out["navigation"] = {"gps_timeout_s": core["FS_GPS_TIMEOUT"],
-                                 "ahrs_timeout_s": core["FS_AHRS_TIMEOUT"],
-                                 "wind_timeout_s": core["FS_WIND_TIMEOUT"]}
+            out["navigation"] = sec["navigation"]
         return out
 
     def _parameter_changed(self, name, old, new):

@@ -14,9 +14,10 @@ import re
 
 import pytest
 
-from autopilot.baseline import BASELINE_PARAMETERS, BaselineController, BaselineControllerParams
-from autopilot.controller import (RESEARCH_SWITCHES, PAPER_PARAMETERS, LiftFit, PaperController,
-                                  PaperControllerParams, dsc_filter_step, parameter_table)
+from autopilot.baseline import BaselineController, BaselineControllerParams
+from autopilot.controller import (PAPER_PARAMETER_NAMES, LiftFit, PaperController,
+                                  PaperControllerParams, dsc_filter_step)
+from autopilot.tunable import tunables
 from autopilot.fuzzy import PAPER_LOWER, PAPER_UPPER, FuzzyBasis
 from autopilot.guidance import CompositeILOS, GuidanceParams
 from autopilot.types import GuidanceOutput, NavState
@@ -370,15 +371,23 @@ def test_sail_can_only_be_eased_from_maximum_drive():
 
 
 # ------------------------------------------------------------------------------ parameters
-def test_gains_file_agrees_with_the_defaults():
+def test_gains_file_holds_overrides_only_and_is_checked(tmp_path):
+    # The shipped gains.yaml overrides nothing: loading it gives the declared defaults.
     for cls in (PaperControllerParams, BaselineControllerParams):
-        loaded, default = cls.from_yaml(), cls()
-        for f in dataclasses.fields(cls):
-            a, b = getattr(loaded, f.name), getattr(default, f.name)
-            if isinstance(a, float):
-                assert a == pytest.approx(b, rel=1e-12), f.name
-            else:
-                assert a == b, f.name
+        assert cls.from_yaml() == cls()
+    gains = tmp_path / "gains.yaml"
+    gains.write_text("paper:\n  k_3: 3.0\n  ell_deg: {value: 5, unit: deg, reason: test}\n"
+                     "  FDSC_KR: 2\n", encoding="utf-8")
+    params = PaperControllerParams.from_yaml(gains)
+    assert (params.k_3, params.k_r) == (3.0, 2.0) and params.ell == pytest.approx(5.0 * DEG)
+    assert BaselineControllerParams.from_yaml(gains) == BaselineControllerParams()
+    for text, message in (("paper:\n  k_4: 1.0\n", "unknown PaperControllerParams key 'k_4'"),
+                          ("paper:\n  k_3: 50\n", r"k_3 \(FDSC_K3\) = 50 1/s is outside"),
+                          ("paper:\n  k_3: 1\n  FDSC_K3: 2\n", "given twice"),
+                          ("gains:\n  k_3: 1\n", "sections paper, baseline")):
+        gains.write_text(text, encoding="utf-8")
+        with pytest.raises(ValueError, match=message):
+            PaperControllerParams.from_yaml(gains)
 
 
 def test_from_dict_converts_degrees_and_rejects_unknown_keys():
@@ -392,21 +401,23 @@ def test_from_dict_converts_degrees_and_rejects_unknown_keys():
         BaselineControllerParams.from_dict({"sail_angle_ideal_deg": 120})
 
 
-def test_parameter_tables_cover_every_tunable_with_valid_defaults():
-    from autopilot.baseline import BASELINE_FIXED
-    from autopilot.controller import PAPER_FIXED
-    for table, fixed, cls in ((PAPER_PARAMETERS, PAPER_FIXED, PaperControllerParams),
-                              (BASELINE_PARAMETERS, BASELINE_FIXED, BaselineControllerParams)):
-        # Research switches (which variant of the method runs), model constants and the rudder
-        # end stop (the core's SERVO_RUD_MAX) are not vehicle parameters; every other field is.
-        fields = {f.name for f in dataclasses.fields(cls)} - {"lift"} - set(RESEARCH_SWITCHES)
-        assert {row[1] for row in table} == fields - {row[1] for row in fixed}
-        assert "rudder_max" in {row[1] for row in fixed}
-        names = [row[0] for row in table]
+def test_every_field_is_declared_once_with_a_valid_default():
+    for cls in (PaperControllerParams, BaselineControllerParams):
+        declared = tunables(cls)
+        # Every field but the lift fit is a tunable; research switches, model constants and the
+        # rudder end stop (the core's SERVO_RUD_MAX) have no ground-station name.
+        assert set(declared) == {f.name for f in dataclasses.fields(cls)} - {"lift"}
+        unnamed = {name for name, meta in declared.items() if meta.name is None}
+        assert "rudder_max" in unnamed
+        names = [meta.name for meta in declared.values() if meta.name]
         assert len(set(names)) == len(names)
-        for row in parameter_table(cls(), table):
-            assert re.fullmatch(r"[A-Z][A-Z0-9_]{0,15}", row["name"]), row["name"]
-            assert row["min"] <= row["default"] <= row["max"], row["name"]
+        for meta in declared.values():
+            assert meta.name is None or re.fullmatch(r"[A-Z][A-Z0-9_]{0,15}", meta.name)
+            if meta.choices is None and not meta.is_bool:
+                assert meta.low <= meta.default <= meta.high, meta
+    assert {"speed_regime", "fuzzy_enabled", "fuzzy_layout", "online_gains", "mass_surge",
+            "inertia_yaw", "sail_gain_nominal", "rudder_gain_nominal"} <= {
+        name for name, meta in tunables(PaperControllerParams).items() if meta.name is None}
     with pytest.raises(ValueError):
         PaperControllerParams.from_dict({"k_3": 50.0})            # outside FDSC_K3's range
 
@@ -456,8 +467,7 @@ def test_baseline_heading_loop_on_the_plant():
 
 # ------------------------------------------------------------------------------ shared parameters
 def test_k_x_and_the_cones_come_from_the_guidance_parameters():
-    names = {row[0] for row in PAPER_PARAMETERS}
-    fields = {row[1] for row in PAPER_PARAMETERS}
+    names, fields = set(PAPER_PARAMETER_NAMES), set(PAPER_PARAMETER_NAMES.values())
     assert not names & {"FDSC_KX", "FDSC_NOGO_DEG", "FDSC_DRUN_DEG"}
     assert not fields & {"k_x", "theta_max", "vartheta_max"}
     with pytest.raises(ValueError):

@@ -10,9 +10,10 @@ from dataclasses import fields
 import pytest
 
 from autopilot.guidance import (PARAMETER_NAMES, BaselineGuidance, CompositeILOS, GuidanceParams,
-                                Waypoint, classify_leg_zone, parameter_table,
+                                Waypoint, classify_leg_zone,
                                 saturate_apparent_wind_angle, saturated_heading_error,
                                 schmitt_tack_side, true_wind_toward, upwind_heading, wrap_angle)
+from autopilot.tunable import tunables
 from autopilot.types import GuidanceOutput, NavState, event_names
 
 DEG = math.pi / 180.0
@@ -929,12 +930,12 @@ def test_params_defaults_are_the_papers():
     assert p.along_track_gain == 0.1
     assert p.no_go_angle == math.pi / 4 and p.dead_run_angle == math.pi / 6
     assert (p.tack_distance, p.gybe_distance) == (40.0, 25.0)
-    rows = parameter_table()
-    assert {r["name"] for r in rows} == set(PARAMETER_NAMES)
-    assert all(len(r["name"]) <= 16 for r in rows)
-    for r in rows:
-        if r["paper"] is not None and r["name"] != "ILOS_KX":
-            assert r["default"] == pytest.approx(r["paper"])
+    declared = tunables(GuidanceParams)
+    assert {meta.name for meta in declared.values()} == set(PARAMETER_NAMES)
+    assert all(len(name) <= 16 for name in PARAMETER_NAMES)
+    for meta in declared.values():
+        if meta.paper is not None and meta.name != "ILOS_KX":
+            assert meta.default == pytest.approx(meta.paper)
 
 
 def test_params_from_dict():

@@ -1,4 +1,5 @@
 """The autopilot's parameter set: complete, consistent, documented, and applied to the core."""
+import math
 import os
 import re
 
@@ -37,9 +38,12 @@ def test_defaults_build_the_core_and_changes_apply(controller, tmp_path):
                                     gains=sec[controller]))
     assert store.set("ILOS_DELTA", 25.0).ok
     sec = core_configuration(store.values())
-    core.reconfigure(sec["guidance"], sec[controller], loiter_radius_m=sec["core"]["LOIT_RADIUS"])
+    assert store.set("LOIT_RADIUS", 50.0).ok and store.set("SERVO_RUD_MAX", 30.0).ok
+    sec = core_configuration(store.values())
+    core.reconfigure(sec["guidance"], sec[controller], **sec["core"])
     assert core.guidance.params.lookahead_distance == pytest.approx(25.0)
-    assert core.config.loiter_radius_m == sec["core"]["LOIT_RADIUS"]
+    assert core.config.loiter_radius_m == 50.0
+    assert core.controller.params.rudder_max == core.config.rudder_max_rad == math.radians(30.0)
 
 
 def test_invalid_combination_is_refused_and_nothing_changes():
