@@ -40,11 +40,9 @@ def test_no_reference_to_files_outside_the_repository():
     assert not hits, "\n".join(hits[:40])
 
 
-#: About 600 lines at most per source file; the generated dialect is exempt, and one module still
-#: waits for its split (it may not grow meanwhile).
+#: About 600 lines at most per source file; the generated dialect is exempt.
 MAX_LINES = 650
 GENERATED = {"mavlink_bridge/dialect/sailboat.py"}
-NOT_YET_SPLIT = {"tools/campaign/spec.py": 700}
 
 
 def test_no_source_file_is_over_about_600_lines():
@@ -54,6 +52,6 @@ def test_no_source_file_is_over_about_600_lines():
         if name in GENERATED or not path.exists():
             continue
         count = len(path.read_text(encoding="utf-8").splitlines())
-        if count > NOT_YET_SPLIT.get(name, MAX_LINES):
+        if count > MAX_LINES:
             long[name] = count
     assert not long, long

@@ -15,10 +15,11 @@ import os
 import yaml
 
 from sitl.scenario import ScenarioError, load_scenario
-from tools.ardupilot import CONTROLLERS as ARDUPILOT_NAMES   # ArduPilot's SITL, tuned or stock
-
-#: Controller names a campaign may list: those of ``autopilot.core.CONTROLLERS`` and ArduPilot's.
-CONTROLLER_NAMES = ("paper", "baseline") + ARDUPILOT_NAMES
+from tools.campaign.overrides import (ARDUPILOT_NAMES, CONTROLLER_NAMES,  # noqa: F401
+                                      _check_params, _params_for, _parse_overrides,
+                                      _scenario_params)
+from tools.campaign.validators import (MAX_RUNS, SpecError, _angle_norm, _check_keys, _number,
+                                       _resolve_path, _values)
 START_STATES = ("scenario", "head_to_wind", "port_tack", "starboard_tack")  #: or from the wind
 
 TOP_KEYS = ("name", "description", "scenarios", "controllers", "wind", "sea_states", "gusts",
@@ -26,20 +27,11 @@ TOP_KEYS = ("name", "description", "scenarios", "controllers", "wind", "sea_stat
 WIND_KEYS = ("speeds_mps", "directions")
 DIRECTION_KEYS = ("from_deg", "twa_deg", "leg")
 START_KEYS = ("tack_angle_deg", "surge_mps")
-OVERRIDE_KEYS = ("grid", "list")
-RANGE_KEYS = ("start", "stop", "step")
-
-#: Largest number of runs a spec may expand to (a typo such as step 0.001 is refused).
-MAX_RUNS = 1_000_000
 
 #: Beaufort upper wind-speed limits (m/s) and the Douglas sea state of each Beaufort number's
 #: probable wave height in a fully developed sea (WMO): 0 calm ... 12 hurricane.
 BEAUFORT_UPPER_MPS = (0.5, 1.5, 3.3, 5.4, 7.9, 10.7, 13.8, 17.1, 20.7, 24.4, 28.4, 32.6)
 BEAUFORT_SEA_STATE = (0, 1, 2, 3, 3, 4, 5, 5, 6, 7, 7, 8, 9)
-
-
-class SpecError(ValueError):
-    """A campaign specification that cannot be run; the message starts with the offending key."""
 
 
 def auto_sea_state(wind_speed_mps: float) -> int:
@@ -135,271 +127,6 @@ class RunTask:
     wall_timeout_s: float | None
     n_legs: int
     leg_courses_deg: list
-
-
-# ------------------------------------------------------------------------------------------
-# small validators
-# ------------------------------------------------------------------------------------------
-def _check_keys(d, known, where):
-    if not isinstance(d, dict):
-        raise SpecError(f"{where}: expected a mapping, got {d!r}")
-    for k in d:
-        if k not in known:
-            prefix = f"{where}.{k}" if where else str(k)
-            raise SpecError(f"{prefix}: unknown key; known{' under ' + where if where else ''}: "
-                            f"{', '.join(known)}")
-
-
-def _number(v, where, low=None, high=None, low_open=False, integer=False):
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise SpecError(f"{where}: expected a number, got {v!r}")
-    v = float(v)
-    if not math.isfinite(v):
-        raise SpecError(f"{where}: must be finite, got {v!r}")
-    if integer and not v.is_integer():
-        raise SpecError(f"{where}: expected an integer, got {v!r}")
-    if low is not None and (v < low or (low_open and v == low)):
-        raise SpecError(f"{where}: {v:g} is out of range ({'>' if low_open else '>='} {low:g})")
-    if high is not None and v > high:
-        raise SpecError(f"{where}: {v:g} is out of range (<= {high:g})")
-    return int(v) if integer else v
-
-
-def _values(v, where, item, allow_range=True):
-    """A non-empty list of values, a single scalar, or a {start, stop, step} range (inclusive)."""
-    if isinstance(v, dict):
-        if not allow_range:
-            raise SpecError(f"{where}: expected a list, got a mapping")
-        _check_keys(v, RANGE_KEYS, where)
-        for k in RANGE_KEYS:
-            if k not in v:
-                raise SpecError(f"{where}.{k}: missing (a range is {{start, stop, step}})")
-        start = _number(v["start"], f"{where}.start")
-        stop = _number(v["stop"], f"{where}.stop")
-        step = _number(v["step"], f"{where}.step", low=0.0, low_open=True)
-        if stop < start:
-            raise SpecError(f"{where}: stop {stop:g} is below start {start:g} (empty range)")
-        n = int(math.floor((stop - start) / step + 1e-9)) + 1
-        if n > MAX_RUNS:
-            raise SpecError(f"{where}: {n} values, more than {MAX_RUNS}")
-        raw = [round(start + i * step, 9) for i in range(n)]
-        return [item(x, f"{where}[{i}]") for i, x in enumerate(raw)]
-    if not isinstance(v, list):
-        v = [v]
-    if not v:
-        raise SpecError(f"{where}: empty list (give at least one value)")
-    out = []
-    for i, x in enumerate(v):
-        x = item(x, f"{where}[{i}]")
-        if x not in out:
-            out.append(x)
-    return out
-
-
-def _resolve_path(p, spec_dir, where):
-    if not isinstance(p, str) or not p:
-        raise SpecError(f"{where}: expected a scenario file path, got {p!r}")
-    candidates = [p] if os.path.isabs(p) else [os.path.join(spec_dir, p), p]
-    for c in candidates:
-        if os.path.isfile(c):
-            return os.path.normpath(c)
-    raise SpecError(f"{where}: scenario file {p!r} not found (looked in the spec's folder and in "
-                    f"the current directory)")
-
-
-def _angle_norm(deg):
-    x = math.fmod(deg, 360.0)
-    if x < 0:
-        x += 360.0
-    x = round(x, 9)
-    return 0.0 if x >= 360.0 else x
-
-
-def _wrap180(deg):
-    x = _angle_norm(deg)
-    return x - 360.0 if x > 180.0 else x
-
-
-# ------------------------------------------------------------------------------------------
-# parameter overrides
-# ------------------------------------------------------------------------------------------
-def _guidance_field(key):
-    """The GuidanceParams field a guidance key sets (field, field_deg or protocol name)."""
-    from autopilot import guidance as g
-
-    fields = {f.name for f in dataclasses.fields(g.GuidanceParams)}
-    if key in fields:
-        return key
-    if key in g.PARAMETER_NAMES:
-        return g.PARAMETER_NAMES[key]
-    if key.endswith("_deg") and key[:-4] in fields:
-        return key[:-4]
-    return None
-
-
-def _gains_field(key):
-    return key[:-4] if key.endswith("_deg") else key
-
-
-def _merge(base, extra, canon):
-    """``base`` updated with ``extra``, dropping base keys that set the same field as an extra key
-    (so ``TACK_DIST`` in a scenario and ``tack_distance`` in a campaign do not clash)."""
-    out = dict(base or {})
-    for k, v in extra.items():
-        f = canon(k) or k
-        for b in list(out):
-            if (canon(b) or b) == f:
-                del out[b]
-        out[k] = v
-    return out
-
-
-def _params_for(controller, override_set):
-    """(guidance overrides, gains overrides) of one override set for one controller."""
-    guidance, gains = {}, {}
-    for key, value in override_set.items():
-        parts = key.split(".")
-        if parts[0] == "guidance":
-            guidance[parts[1]] = value
-        elif len(parts) == 2:
-            gains[parts[1]] = value
-        elif parts[1] == controller:
-            gains[parts[2]] = value
-    return guidance, gains
-
-
-def _check_params(_sc_info, controller, guidance, gains):
-    """Build the guidance and controller parameters as the core will; raise ValueError."""
-    from autopilot.baseline import BaselineControllerParams
-    from autopilot.controller import PaperControllerParams
-    from autopilot.guidance import GuidanceParams
-
-    gp = GuidanceParams.from_dict(guidance)
-    if controller in ARDUPILOT_NAMES and gains:
-        raise ValueError("ArduPilot's gains are its parameter files (missions/ardupilot/)")
-    if controller not in ARDUPILOT_NAMES:
-        cls = PaperControllerParams if controller == "paper" else BaselineControllerParams
-        cls.from_dict(gains)
-    return gp
-
-
-def _scenario_params(sc_info, controller, override_set):
-    """The merged guidance and gains dictionaries of a run."""
-    g_over, k_over = _params_for(controller, override_set)
-    base_gains = sc_info.base.gains if controller == sc_info.base.controller else {}
-    guidance = _merge(sc_info.base.guidance, g_over, _guidance_field)
-    gains = _merge(base_gains, k_over, _gains_field)
-    return guidance, gains
-
-
-def _override_key(key, where, controllers):
-    if not isinstance(key, str):
-        raise SpecError(f"{where}: parameter names are strings, got {key!r}")
-    parts = key.split(".")
-    if parts[0] == "guidance" and len(parts) == 2 and parts[1]:
-        if _guidance_field(parts[1]) is None:
-            from autopilot.guidance import PARAMETER_NAMES
-            raise SpecError(f"{where}.{key}: unknown guidance parameter {parts[1]!r}; known: "
-                            f"GuidanceParams field names, <angle field>_deg, or "
-                            f"{', '.join(sorted(PARAMETER_NAMES))}")
-        return
-    if parts[0] == "gains" and len(parts) == 2 and parts[1]:
-        for c in controllers:
-            try:
-                _check_params(None, c, {}, {parts[1]: _probe_value(c, parts[1])})
-            except ValueError as exc:
-                raise SpecError(f"{where}.{key}: not a gain of controller {c!r} ({exc}); "
-                                f"'gains.<controller>.{parts[1]}' applies a gain to one "
-                                f"controller only") from None
-        return
-    if parts[0] == "gains" and len(parts) == 3 and parts[1] in CONTROLLER_NAMES and parts[2]:
-        if parts[1] not in controllers:
-            raise SpecError(f"{where}.{key}: controller {parts[1]!r} is not in controllers "
-                            f"{controllers}")
-        try:
-            _check_params(None, parts[1], {}, {parts[2]: _probe_value(parts[1], parts[2])})
-        except ValueError as exc:
-            raise SpecError(f"{where}.{key}: unknown gain of controller {parts[1]!r} "
-                            f"({exc})") from None
-        return
-    raise SpecError(f"{where}.{key}: a parameter key is 'guidance.NAME', 'gains.NAME' or "
-                    f"'gains.<paper|baseline>.NAME'")
-
-
-def _probe_value(controller, key):
-    """The default value of a gain (to check that its name exists)."""
-    from autopilot.baseline import BaselineControllerParams
-    from autopilot.controller import PaperControllerParams
-
-    cls = PaperControllerParams if controller == "paper" else BaselineControllerParams
-    names = {f.name: f for f in dataclasses.fields(cls)}
-    field = key[:-4] if key.endswith("_deg") and key[:-4] in names else key
-    if field not in names:
-        return 0.0                        # from_dict raises "unknown key" on the name
-    value = getattr(cls(), field)
-    if key != field:
-        return math.degrees(value)
-    return value
-
-
-def _override_value(v, where):
-    if isinstance(v, bool) or isinstance(v, str):
-        return v
-    if isinstance(v, (int, float)) and math.isfinite(float(v)):
-        return float(v) if not isinstance(v, bool) else v
-    raise SpecError(f"{where}: expected a number, true/false or a name, got {v!r}")
-
-
-def _parse_overrides(raw, controllers):
-    """(form, [override set], [keys]) from the ``overrides`` section."""
-    if raw is None:
-        return "none", [{}], []
-    _check_keys(raw, OVERRIDE_KEYS, "overrides")
-    if "grid" in raw and "list" in raw:
-        raise SpecError("overrides: give either 'grid' or 'list', not both")
-    if not raw:
-        raise SpecError("overrides: empty (give 'grid' or 'list', or leave overrides out)")
-    if "grid" in raw:
-        grid = raw["grid"]
-        if not isinstance(grid, dict):
-            raise SpecError(f"overrides.grid: expected a mapping of parameter -> values, got "
-                            f"{grid!r}")
-        if not grid:
-            raise SpecError("overrides.grid: empty grid (give at least one parameter and its "
-                            "values)")
-        keys, axes = [], []
-        for key, values in grid.items():
-            where = f"overrides.grid.{key}"
-            _override_key(key, "overrides.grid", controllers)
-            vals = _values(values, where, _override_value, allow_range=True)
-            keys.append(key)
-            axes.append(vals)
-        sets = [dict(zip(keys, combo)) for combo in itertools.product(*axes)]
-        return "grid", sets, keys
-    lst = raw["list"]
-    if not isinstance(lst, list):
-        raise SpecError(f"overrides.list: expected a list of mappings, got {lst!r}")
-    if not lst:
-        raise SpecError("overrides.list: empty list (give at least one mapping; {} = no "
-                        "override)")
-    sets, keys = [], []
-    for i, item in enumerate(lst):
-        where = f"overrides.list[{i}]"
-        if item is None:
-            item = {}
-        if not isinstance(item, dict):
-            raise SpecError(f"{where}: expected a mapping of parameter -> value, got {item!r}")
-        s = {}
-        for key, value in item.items():
-            _override_key(key, where, controllers)
-            if isinstance(value, (list, dict)):
-                raise SpecError(f"{where}.{key}: one value per entry in a list (use 'grid' for "
-                                f"several)")
-            s[key] = _override_value(value, f"{where}.{key}")
-            if key not in keys:
-                keys.append(key)
-        sets.append(s)
-    return "list", sets, keys
 
 
 # ------------------------------------------------------------------------------------------
