@@ -51,10 +51,9 @@ ZONES = ("crosswind", "upwind", "downwind")
 
 _HALF_PI = 0.5 * math.pi
 
-#: Factor on the tack speed that a boat which fell below it must regain before it may tack again:
-#: a hysteresis band (0.15-0.4 m/s) about the wave-induced fluctuation of the speed estimate (std
-#: 0.13-0.22 m/s at sea state 5 on the Xiao & Jouffroy yacht), so the permission does not chatter.
-#: (The first version added 0.5 m/s, which in 5 m/s of wind asked for more than the boat sails.)
+#: Factor on the tack speed that a boat which fell below it must regain before it may tack again: a
+#: hysteresis band about the wave-induced fluctuation of the speed estimate, so the permission does
+#: not chatter (docs/seamanship.md#a-tack-needs-way-on-tack_spd_ratio-tack_min_spd-tack_timeout).
 _TACK_SPEED_HYSTERESIS = 1.1
 #: Time constant of the boat's steady speed that bounds the tack speed (TACK_SPD_STEADY), s:
 #: several wave periods, shorter than a zigzag board (30-90 s).

@@ -266,9 +266,8 @@ class CompositeILOS(GuidanceBase):
 
         The board nearer the current heading, so that no tack is spent on entering the leg (a tack
         needs way on, and the boat may have none yet). If that board opens |y_e| beyond d_c the
-        Schmitt trigger (24) tacks as soon as the boat has the speed for it. (The first version
-        took zeta = sgn(y_e) more than 5 m off the path, which at a start head to wind, or on the
-        other board, asked for a tack with no way on.)
+        Schmitt trigger (24) tacks as soon as the boat has the speed for it
+        (docs/seamanship.md#the-first-board-of-a-leg-is-the-one-the-boat-is-on).
         """
         plus = abs(wrap_angle(heading - (wind_axis - half_plus - beta)))
         minus = abs(wrap_angle(heading - (wind_axis + half_minus - beta)))

@@ -63,9 +63,8 @@ class PaperController:
         self._vartheta_max = shared.dead_run_angle
         self._heel_max = shared.heel_max                     # SAIL_HEEL_MAX, both controllers
         if p.fuzzy_layout == "envelope":
-            # The rules spread through the yacht's sailing envelope (the paper's box,
-            # u in [-5, 15] m/s etc., is 3-5 times wider than anything this yacht does, and along
-            # its diagonal ||theta|| was a constant 0.531 over every campaign).
+            # The rules spread through the yacht's sailing envelope: the paper's box is 3-5 times
+            # wider than anything this yacht does (note 14, docs/controller.md).
             basis_params = FuzzyBasisParams(lower=ENVELOPE_LOWER, upper=ENVELOPE_UPPER,
                                             width_in_spacings=p.fuzzy_width_spacings,
                                             layout="envelope")
@@ -347,17 +346,10 @@ class PaperController:
         if self._literal:
             speed_reference = guidance.speed_ref
         else:
-            # Set-speed integral (not in the paper; note 7): below the set speed the printed law
-            # is proportional only, so the steady lift it must hold needs a steady surge error
-            # (about 0.8 m/s at the k_2, k_un used here). The integral supplies it: it is taken
-            # of u_d* - U cos(psi - psi_r + beta_s), the along-track speed through the water of
-            # (21) WITHOUT the k_x x_e term. Deviation from the first version, which integrated
-            # u_d0 of (21) including k_x x_e: x_e grows only while the boat is faster than u_d*
-            # (u_d saturated) and decays at k_x otherwise, so in a seaway its mean is positive
-            # (+2-3 m) and that integral settled with the boat k_x mean(x_e) below the set
-            # speed (a 0.05 m/s deficit at k_x = 0.02-0.1). Conditional integration: it does not
-            # grow while the sail is already at maximum drive (set speed out of reach: no
-            # wind-up), nor fall while the sail already luffs.
+            # Set-speed integral (not in the paper; note 7, docs/controller.md#speed-regime-note-7):
+            # it supplies the steady surge error the proportional law needs to hold the lift, of
+            # u_d* - U cos(psi - psi_r + beta_s), (21) without k_x x_e (whose mean is positive in a
+            # seaway). It neither grows at maximum drive (no wind-up) nor falls while the sail luffs.
             speed_over_water = math.hypot(u, v * cos(phi))
             along_track_speed = speed_over_water * cos(heading_offset + nav.sideslip)
             speed_error = set_speed - along_track_speed

@@ -1,13 +1,10 @@
 """Seamanship on top of either guidance law: getting out of irons, tacking with way on.
 
-Not in the paper (docs/seamanship.md). The composite ILOS law (and the ArduPilot-style baseline)
-say which heading to sail; they assume the boat answers. A 25.9 t yacht that stops with its bow
-inside the no-go cone does not: its sail, sheeted for close-hauled, holds the bow up into the wind,
-the rudder has no flow, and the heading controller's demand goes unanswered (the failure of the
-envelope issue: minutes at 0.1-0.6 m/s, boom on the centreline, rudder at its limit). A sailor
-eases the sheet, lets the bow fall off on the side it is already on (no tack), builds speed on a
-reach, then comes back to the course. This module does that, and decides when a tack has the way
-on it needs, from the boat's polar rather than a fixed speed.
+Not in the paper (docs/seamanship.md, where the failures it answers and the measurements are). The
+guidance laws assume the boat answers the helm; a 25.9 t yacht stopped with its bow in the no-go
+cone does not. As a sailor would, this module eases the sheet, lets the bow fall off on the side it
+is on, builds speed on a reach and comes back to the course; and it decides when a tack has the
+way on it needs, from the boat's polar rather than a fixed speed.
 
 :class:`Seamanship` is owned by the guidance (``autopilot.guidance_base.GuidanceBase``). Each period
 it sees the navigation state and the guidance law's heading, and returns the heading to sail and a
