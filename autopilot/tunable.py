@@ -15,6 +15,7 @@ not a vehicle parameter (model constants, research switches).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Any, Callable, Mapping
 
@@ -114,15 +115,11 @@ def tunable(default, unit: str, low: float | None = None, high: float | None = N
     return dataclasses.field(default=value, metadata={_METADATA_KEY: meta})
 
 
-_CACHE: dict = {}
-
-
+@functools.cache
 def tunables(cls) -> dict:
-    """``{field name: Tunable}`` of a parameter class, in declaration order."""
-    if cls not in _CACHE:
-        _CACHE[cls] = {f.name: f.metadata[_METADATA_KEY] for f in dataclasses.fields(cls)
-                       if _METADATA_KEY in f.metadata}
-    return _CACHE[cls]
+    """``{field name: Tunable}`` of a parameter class, in declaration order (do not modify)."""
+    return {f.name: f.metadata[_METADATA_KEY] for f in dataclasses.fields(cls)
+            if _METADATA_KEY in f.metadata}
 
 
 def _label(field_name: str, meta: Tunable) -> str:
