@@ -181,13 +181,13 @@ class GuidanceParams:
     tack_min_speed: float = tunable(
         1.0, "m/s", 0.0, 10.0, name="TACK_MIN_SPD",
         doc="floor of the tack speed: no tack (bow through the wind) below the larger of this and "
-            "TACK_SPD_RATIO of the polar; a due tack waits close-hauled (docs/guidance.md#param- "
-            "tack-min-spd)")
+            "TACK_SPD_RATIO of the polar; a due tack waits close-hauled "
+            "(docs/guidance.md#param-tack-min-spd)")
     tack_speed_ratio: float = tunable(
         0.6, "-", 0.0, 1.5, name="TACK_SPD_RATIO",
-        doc="a tack is only started at a speed U of at least this fraction of the polar's close- "
-            "hauled speed in the present true wind (autopilot/polar.yaml) (docs/guidance.md#param- "
-            "tack-spd-ratio)")
+        doc="a tack is only started at a speed U of at least this fraction of the polar's close-"
+            "hauled speed in the present true wind (autopilot/polar.yaml) "
+            "(docs/guidance.md#param-tack-spd-ratio)")
     tack_foot_angle: float = tunable(
         10.0, "deg", 0.0, 30.0, name="TACK_FOOT_DEG",
         doc="on a crosswind leg, while a tack is wanted but the boat is below the tack speed, it "
@@ -196,8 +196,8 @@ class GuidanceParams:
     tack_steady_ratio: float = tunable(
         0.9, "-", 0.0, 1.0, name="TACK_SPD_STEADY",
         doc="the tack speed is at most this fraction of the boat's own speed over the last 30 s "
-            "(never below TACK_MIN_SPD); 0 = the polar alone (docs/guidance.md#param-tack-spd- "
-            "steady)")
+            "(never below TACK_MIN_SPD); 0 = the polar alone "
+            "(docs/guidance.md#param-tack-spd-steady)")
     tack_timeout: float = tunable(
         30.0, "s", 5.0, 300.0, name="TACK_TIMEOUT",
         doc="a tack whose bow has not crossed the wind onto the new board within this time has "
@@ -233,8 +233,8 @@ class GuidanceParams:
     cone_on_heading: bool = tunable(
         True, "bool", name="SAIL_CONE_HDG",
         doc="1: theta_max and vartheta_max bound the HEADING (the sail stalls on the apparent wind "
-            "over the bow); 0: the printed form, the COURSE at theta_max (docs/guidance.md#param- "
-            "sail-cone-hdg)")
+            "over the bow); 0: the printed form, the COURSE at theta_max "
+            "(docs/guidance.md#param-sail-cone-hdg)")
     maneuver_lead_time: float = tunable(
         4.0, "s", 0.0, 30.0, name="TACK_LEAD",
         doc="the Schmitt trigger (24)/(26) acts on the cross-track error predicted this far ahead, "

@@ -62,8 +62,32 @@ def core_configuration(values: dict) -> dict:
     return sections
 
 
+BEGIN_TABLE = "<!-- BEGIN PARAMETER TABLE -->"
+END_TABLE = "<!-- END PARAMETER TABLE -->"
+
+
 def main(argv=None):
-    print(markdown_table(parameter_definitions()))
+    import argparse
+    parser = argparse.ArgumentParser(
+        prog="python -m autopilot.tunables",
+        description="Print the markdown table of every vehicle parameter, or write it between "
+                    f"the {BEGIN_TABLE} / {END_TABLE} markers of a page.")
+    parser.add_argument("--write", metavar="PAGE",
+                        help="replace the table in PAGE (e.g. docs/parameters.md)")
+    args = parser.parse_args(argv)
+    table = markdown_table(parameter_definitions()).strip()
+    if args.write is None:
+        print(table)
+        return 0
+    with open(args.write, encoding="utf-8") as f:
+        text = f.read()
+    start, end = text.find(BEGIN_TABLE), text.find(END_TABLE)
+    if start < 0 or end < start:
+        parser.error(f"{args.write} has no {BEGIN_TABLE} ... {END_TABLE} markers")
+    text = text[:start + len(BEGIN_TABLE)] + "\n" + table + "\n" + text[end:]
+    with open(args.write, "w", encoding="utf-8") as f:
+        f.write(text)
+    print(f"wrote the table of {len(parameter_definitions())} parameters to {args.write}")
     return 0
 
 

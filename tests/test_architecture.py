@@ -55,3 +55,31 @@ def test_no_source_file_is_over_about_600_lines():
         if count > MAX_LINES:
             long[name] = count
     assert not long, long
+
+
+def _anchors(markdown: str) -> set:
+    """The anchors of a markdown page: explicit ``<a id="...">`` and GitHub's heading slugs."""
+    ids = set(re.findall(r'<a id="([^"]+)"', markdown))
+    for heading in re.findall(r"^#+\s+(.*)$", markdown, flags=re.M):
+        slug = re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+        ids.add(slug)
+    return ids
+
+
+def test_every_cited_docs_anchor_exists():
+    # Code comments cite docs/<page>.md#<anchor>; a citation split across string literals or a
+    # renamed heading leaves a reader nowhere.
+    cite = re.compile(r"docs/([\w-]+\.md)#([\w-]*)")
+    pages, missing = {}, []
+    for path in _tracked("*.py", "*.md", "*.yaml"):
+        if not path.exists():
+            continue
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            for page, anchor in cite.findall(line):
+                target = REPOSITORY / "docs" / page
+                if page not in pages:
+                    pages[page] = (_anchors(target.read_text(encoding="utf-8"))
+                                   if target.exists() else None)
+                if pages[page] is None or anchor not in pages[page]:
+                    missing.append(f"{path.relative_to(REPOSITORY)}:{number}: docs/{page}#{anchor}")
+    assert not missing, "\n".join(missing[:40])

@@ -27,7 +27,7 @@ def test_docs_table_is_current():
     m = re.search(r"<!-- BEGIN PARAMETER TABLE -->\n(.*)\n<!-- END PARAMETER TABLE -->", text, re.S)
     assert m, "docs/parameters.md lost its generated table"
     assert m.group(1).strip() == markdown_table(parameter_definitions()).strip(), \
-        "regenerate: python -m autopilot.tunables"
+        "regenerate: python -m autopilot.tunables --write docs/parameters.md"
 
 
 @pytest.mark.parametrize("controller", ["paper", "baseline"])
