@@ -29,6 +29,8 @@ It is idempotent: ``quantise(quantise(r)) == quantise(r)``.
 from __future__ import annotations
 
 import math
+import struct
+from types import SimpleNamespace
 from typing import Callable
 
 from .dialect import sailboat as mavlink
@@ -316,13 +318,87 @@ def decode(message, config: VehicleLinkConfig = DEFAULT_CONFIG) -> VehicleRecord
 # ---------------------------------------------------------------------------------------------
 _QUANTISE_PACKER = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
 _QUANTISE_PARSER = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+_FLOAT32 = struct.Struct("<f")
+
+
+def _float32(value: float) -> float:
+    """A float as a ``float`` field of a MAVLink payload carries it (IEEE single, nearest)."""
+    return _FLOAT32.unpack(_FLOAT32.pack(value))[0]
+
+
+# The fields each decoder reads, with the values the receiving end unpacks from the payload:
+# the encoders' values, float fields rounded to float32 (struct "f", as pymavlink packs them).
+def _wire_gps(record: GpsRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    return SimpleNamespace(
+        time_usec=_ticks(record.time_s, 1.0e6), ignore_flags=GPS_INPUT_IGNORED,
+        fix_type=record.fix_type, lat=int(round(record.lat_deg * 1.0e7)),
+        lon=int(round(record.lon_deg * 1.0e7)), vn=_float32(record.vel_north_mps),
+        ve=_float32(record.vel_east_mps), horiz_accuracy=_float32(record.eph_m),
+        satellites_visible=record.satellites)
+
+
+def _wire_attitude(record: AttitudeRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    return SimpleNamespace(
+        time_boot_ms=_ticks(record.time_s, 1.0e3), roll=_float32(record.roll_rad),
+        yaw=_float32(wrap_angle(record.heading_rad)), rollspeed=_float32(record.roll_rate_rps),
+        yawspeed=_float32(record.yaw_rate_rps))
+
+
+def _wire_wind(record: ApparentWindRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6),
+                           speed=_float32(record.speed_mps),
+                           angle=_float32(wrap_angle(record.angle_rad)))
+
+
+def _wire_command(record: ActuatorCommandRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    controls = [0.0] * 16
+    controls[RUDDER_CHANNEL] = _float32(
+        _clamp(record.rudder_rad / config.rudder_limit_rad, -1.0, 1.0))
+    controls[SHEET_CHANNEL] = _float32(_clamp(record.sheet_rad / config.sheet_max_rad, 0.0, 1.0))
+    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), controls=controls,
+                           flags=record.frame << FRAME_SHIFT)
+
+
+def _wire_feedback(record: ActuatorFeedbackRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    actuator = [0.0] * 32
+    actuator[RUDDER_CHANNEL] = _float32(record.rudder_rad)
+    actuator[SHEET_CHANNEL] = _float32(record.sheet_rad)
+    actuator[SAIL_ANGLE_CHANNEL] = _float32(record.sail_angle_rad)
+    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), active=FEEDBACK_ACTIVE_MASK,
+                           actuator=actuator)
+
+
+def _wire_frame_end(record: FrameEndRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), frame=record.frame)
+
+
+#: record type -> (its wire values, its decoder): the quantisation without packing and parsing.
+_WIRE: dict[type, tuple[Callable, Callable]] = {
+    GpsRecord: (_wire_gps, _decode_gps),
+    AttitudeRecord: (_wire_attitude, _decode_attitude),
+    ApparentWindRecord: (_wire_wind, _decode_wind),
+    ActuatorCommandRecord: (_wire_command, _decode_command),
+    ActuatorFeedbackRecord: (_wire_feedback, _decode_feedback),
+    FrameEndRecord: (_wire_frame_end, _decode_frame_end),
+}
+
+
+def quantise_wire(record: VehicleRecord, config: VehicleLinkConfig = DEFAULT_CONFIG) -> VehicleRecord:
+    """:func:`quantise` the long way: encode, pack into MAVLink 2 bytes, parse those bytes and
+    decode them (the code path of :class:`mavlink_bridge.links.Link`). The reference that the
+    fast path is tested against (tests/test_fast_paths.py)."""
+    packed = encode(record, config).pack(_QUANTISE_PACKER)
+    message = _QUANTISE_PARSER.decode(bytearray(packed))
+    return decode_or_raise(message, config)
 
 
 def quantise(record: VehicleRecord, config: VehicleLinkConfig = DEFAULT_CONFIG) -> VehicleRecord:
     """Return the record exactly as the receiving end of a link would decode it.
 
-    Encodes, packs into MAVLink 2 bytes, parses those bytes and decodes them: the same code path
-    as :class:`mavlink_bridge.links.Link`, so in-process runs see the link's quantisation.
+    The values a receiver unpacks (the encoder's, float fields rounded to float32) go through the
+    same decoder and validation as :class:`mavlink_bridge.links.Link` uses, without building the
+    bytes: the same record as :func:`quantise_wire`, which packs and parses, in a tenth of the
+    time; in-process runs see the link's quantisation.
 
     Parameters
     ----------
@@ -344,9 +420,11 @@ def quantise(record: VehicleRecord, config: VehicleLinkConfig = DEFAULT_CONFIG) 
         If the receiving side would reject the record (cannot happen for a record that passed its
         constructor; raised rather than returning a different value).
     """
-    packed = encode(record, config).pack(_QUANTISE_PACKER)
-    message = _QUANTISE_PARSER.decode(bytearray(packed))
-    return decode_or_raise(message, config)
+    try:
+        wire, decoder = _WIRE[type(record)]
+    except KeyError:
+        raise TypeError(f"not a vehicle-link record: {type(record).__name__}") from None
+    return decoder(wire(record, config), config)
 
 
 class VehicleLinkCodec:
@@ -429,5 +507,6 @@ __all__ = [
     "encode",
     "is_contract_message",
     "quantise",
+    "quantise_wire",
     "wrap_angle",
 ]

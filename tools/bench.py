@@ -9,6 +9,12 @@
   target <= 100 us; ``inprocess_rtf``, the in-process real-time factor on the rectangle.
 - ``hil``: ``hil_rtf`` (lockstep over UDP, target >= 100), ``latency_p50_ms`` / ``latency_p99_ms``
   (targets 1 and 3 ms), ``rt_jitter_p99_ms`` (real time at 20 Hz, target <= 2 ms).
+- ``link``: the vehicle link's floor (``tools.perf.link_floor``): the same messages per control
+  step, two processes, pymavlink over loopback UDP, nothing computed: ``link_floor_step_us``,
+  ``link_floor_rtf``; ``hil`` measures it too and gives ``hil_fraction_of_floor``.
+- ``profile``: profiles of the in-process and the two-process runs by component, the plain
+  ``plant``, ``control`` and ``hil_rtf`` figures and the link floor; rewrites
+  ``docs/performance.md`` (not part of ``all``).
 - ``soak``: ``soak_rss_growth_mb``, the growth of the resident memory of both processes together
   over a long lockstep run (default 4 simulated hours, ``--hours``) with gusts and waves on
   repeated legs, from the end of the warm-up to the end, target <= 5 MB; and the loop's timing
@@ -118,15 +124,8 @@ def bench_hil(rt_seconds=60.0):
     from tools.scenario import load_scenario
 
     sc = load_scenario(RECTANGLE)
-    res = {}
+    res = bench_hil_rtf()
     with tempfile.TemporaryDirectory() as tmp:
-        run = run_processes(sc, json_path=os.path.join(tmp, "rect.json"))
-        st = run["processes"].get("sitl_stats", {})
-        res["hil_rtf"] = round(st.get("real_time_factor", float("nan")), 1)
-        res["hil_rectangle_complete"] = run["mission_complete"]
-        res["latency_p50_ms"] = round(st.get("latency_p50_ms", float("nan")), 3)
-        res["latency_p99_ms"] = round(st.get("latency_p99_ms", float("nan")), 3)
-        res["hil_missed_frames"] = st.get("missed_frames")
         # Real time, 20 Hz.
         port = free_udp_port()
         stats = os.path.join(tmp, "rt_stats.json")
@@ -150,6 +149,46 @@ def bench_hil(rt_seconds=60.0):
         res["rt_rate_hz"] = round(rt["rate_hz"], 3)
         res["rt_overruns"] = rt["overruns"]
     return res
+
+
+def bench_hil_rtf():
+    """``hil_rtf`` and the lockstep latencies (see :func:`bench_hil`), with the vehicle link's
+    floor measured in the same run (``tools.perf.link_floor``: the link alone, nothing computed)
+    and ``hil_fraction_of_floor`` = hil_rtf / link_floor_rtf."""
+    import tempfile
+
+    from tools.perf import link_floor
+    from tools.run import run_processes
+    from tools.scenario import load_scenario
+
+    sc = load_scenario(RECTANGLE)
+    res = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        run = run_processes(sc, json_path=os.path.join(tmp, "rect.json"))
+        st = run["processes"].get("sitl_stats", {})
+        res["hil_rtf"] = round(st.get("real_time_factor", float("nan")), 1)
+        res["hil_rectangle_complete"] = run["mission_complete"]
+        res["latency_p50_ms"] = round(st.get("latency_p50_ms", float("nan")), 3)
+        res["latency_p99_ms"] = round(st.get("latency_p99_ms", float("nan")), 3)
+        res["hil_missed_frames"] = st.get("missed_frames")
+    res.update(link_floor())
+    res["hil_fraction_of_floor"] = round(res["hil_rtf"] / res["link_floor_rtf"], 3)
+    return res
+
+
+def bench_profile():
+    """Profile the in-process and the two-process runs by component, measure the plain figures
+    and the link floor, and rewrite docs/performance.md (``tools.perf``)."""
+    from tools.perf import profile_all
+
+    return profile_all()
+
+
+def bench_link():
+    """The vehicle link's floor alone (``tools.perf.link_floor``)."""
+    from tools.perf import link_floor
+
+    return link_floor()
 
 
 #: The soak's lap: the paper's rectangle closed on itself (W1 0,0 W2 0,600 W3 1800,600
@@ -465,7 +504,10 @@ def bench_ardupilot(max_time_s=600.0, frames=5000):
 
 
 FAMILIES = {"plant": bench_plant, "control": bench_control, "hil": bench_hil, "soak": bench_soak,
-            "campaign": bench_campaign, "ardupilot": bench_ardupilot}
+            "campaign": bench_campaign, "ardupilot": bench_ardupilot, "link": bench_link,
+            "profile": bench_profile}
+#: Families that ``all`` leaves out: ``profile`` reruns the others and rewrites a document.
+NOT_IN_ALL = ("profile",)
 
 
 def main(argv=None):
@@ -480,7 +522,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if not (math.isfinite(args.hours) and args.hours > 0):
         ap.error("--hours must be positive")
-    names = sorted(FAMILIES) if args.family == "all" else [args.family]
+    names = ([n for n in sorted(FAMILIES) if n not in NOT_IN_ALL] if args.family == "all"
+             else [args.family])
     results = {}
     for name in names:
         print(f"[bench] {name} ...", file=sys.stderr, flush=True)
