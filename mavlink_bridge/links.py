@@ -300,10 +300,9 @@ class Link:
         if self._closed:
             raise RuntimeError(f"link {self.url} is closed")
         if hasattr(item, "pack") and hasattr(item, "get_msgId"):
-            message = item
+            frame = item.pack(self.mav)
         else:
-            message = self.codec.encode(item)
-        frame = message.pack(self.mav)
+            frame = self.codec.pack(item, self.mav)
         self.mav.seq = (self.mav.seq + 1) % 256
         try:
             sent = self._transport.write(frame)

@@ -29,6 +29,7 @@ It is idempotent: ``quantise(quantise(r)) == quantise(r)``.
 from __future__ import annotations
 
 import math
+import operator
 import struct
 from types import SimpleNamespace
 from typing import Callable
@@ -168,6 +169,67 @@ def encode(record: VehicleRecord, config: VehicleLinkConfig = DEFAULT_CONFIG) ->
     except KeyError:
         raise TypeError(f"not a vehicle-link record: {type(record).__name__}") from None
     return encoder(record, config)
+
+
+# ---------------------------------------------------------------------------------------------
+# Packing (message object -> MAVLink 2 frame), the bytes of pymavlink's ``pack`` in less time
+# ---------------------------------------------------------------------------------------------
+_HEADER_V2 = struct.Struct("<BBBBBBBHB")
+_CRC = struct.Struct("<H")
+_LAYOUTS: dict = {}
+
+
+def _layout(message_type):
+    """(scalar fields getter or None, [(name, array length)]) of a message type, in wire order;
+    None for a type with text fields (pymavlink converts those as it packs)."""
+    layout = _LAYOUTS.get(message_type, ())
+    if layout == ():
+        fields = list(zip(message_type.ordered_fieldnames, message_type.array_lengths))
+        if "char" in message_type.fieldtypes:
+            _LAYOUTS[message_type] = None
+            return None
+        scalars_only = not any(length for _, length in fields)
+        getter = operator.attrgetter(*message_type.ordered_fieldnames) if scalars_only else None
+        layout = _LAYOUTS[message_type] = (getter, fields)
+    return layout
+
+
+def pack_message(message: mavlink.MAVLink_message, mav: mavlink.MAVLink) -> bytes:
+    """The MAVLink 2 frame of a message: the same bytes as ``message.pack(mav)``
+    (tests/test_fast_paths.py) without pymavlink's per-frame objects. A signed link, and a
+    message with text fields (none in this contract), take pymavlink's own path. ``mav.seq`` is
+    read, not advanced (as ``pack`` does)."""
+    layout = _layout(type(message))
+    if layout is None or mav.signing.sign_outgoing:
+        return message.pack(mav)
+    getter, fields = layout
+    if getter is not None:
+        values = getter(message)
+        if len(fields) == 1:
+            values = (values,)
+    else:
+        values = []
+        for name, length in fields:
+            if length:
+                values.extend(getattr(message, name))
+            else:
+                values.append(getattr(message, name))
+    payload = message.unpacker.pack(*values)
+    # MAVLink 2 drops the payload's trailing zero bytes, keeping at least one.
+    payload = payload[:max(1, len(payload.rstrip(b"\0")))]
+    msg_id = message.id
+    header = _HEADER_V2.pack(253, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
+                             msg_id & 0xFFFF, msg_id >> 16)
+    crc = mavlink.x25crc(header[1:] + payload)
+    crc.accumulate(bytes((message.crc_extra,)))
+    return header + payload + _CRC.pack(crc.crc)
+
+
+def pack(record: VehicleRecord, mav: mavlink.MAVLink,
+         config: VehicleLinkConfig = DEFAULT_CONFIG) -> bytes:
+    """A record as the MAVLink 2 frame a link sends (:func:`encode`, then
+    :func:`pack_message`)."""
+    return pack_message(encode(record, config), mav)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -448,6 +510,10 @@ class VehicleLinkCodec:
         """Encode a record (see :func:`encode`)."""
         return encode(record, self.config)
 
+    def pack(self, record: VehicleRecord, mav: mavlink.MAVLink) -> bytes:
+        """A record as a MAVLink 2 frame (see :func:`pack`)."""
+        return pack(record, mav, self.config)
+
     def decode(self, message) -> VehicleRecord | None:
         """Decode a contract message; on rejection count it and return ``None``. Never raises."""
         try:
@@ -506,6 +572,8 @@ __all__ = [
     "decode_or_raise",
     "encode",
     "is_contract_message",
+    "pack",
+    "pack_message",
     "quantise",
     "quantise_wire",
     "wrap_angle",

@@ -334,7 +334,7 @@ class JsonBackend:
 
     def _held_record(self):
         """Moored at the initial pose: no motion, the timestamp still advancing."""
-        s, out = self.sim.state, self.sim.outputs
+        s, out = self.sim.state, self.sim.apparent_wind
         return state_record(self.t_offset, s[0], s[1], s[2], s[3], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                             _wrap(-out.apparent_wind_angle), out.apparent_wind_speed)
 
@@ -365,7 +365,7 @@ class JsonBackend:
             an, ae = (vn - last[5]) / h, (ve - last[6]) / h
         self._last = (t, north, east, roll, yaw, vn, ve)
         if self.wind is None:
-            out = sim.outputs
+            out = sim.apparent_wind
             wind = (_wrap(-out.apparent_wind_angle), out.apparent_wind_speed)
         else:
             wind = self.wind

@@ -43,6 +43,15 @@ STATE_NAMES = ("north", "east", "heel", "heading", "surge", "sway", "roll_rate",
 """Order and meaning of the plant state vector."""
 
 
+class ApparentWind(NamedTuple):
+    """The apparent wind and the boom at one state: what the sensors and the actuator feedback
+    need every step, without the forces of :class:`PlantOutputs` (same names, same values)."""
+
+    apparent_wind_speed: float   # |v_aw|, m/s (eq. 20)
+    apparent_wind_angle: float   # alpha_aw, rad, model convention (eq. 20)
+    sail_angle: float            # delta_s = sat(alpha_aw, +-sheet), rad (eq. 30)
+
+
 class PlantOutputs(NamedTuple):
     """Derived quantities of one plant state (for sensors, logs, plots and tools).
 
@@ -184,6 +193,7 @@ class YachtPlant:
             [0.0] + block[0], [0.0] + block[1], [0.0] + block[2],
         ]
         self._rhs = self._build_rhs()
+        self._apparent_wind = self._build_apparent_wind()
 
     # ------------------------------------------------------------------ the model
     def _build_rhs(self):
@@ -360,7 +370,41 @@ class YachtPlant:
 
         return rhs
 
+    def _build_apparent_wind(self):
+        """The sail's apparent wind and boom angle alone, the same expressions as in the
+        derivative (17)-(20), (30), so the values are identical to :meth:`outputs`'."""
+        b = self.params
+        sin, cos, atan2, sqrt = math.sin, math.cos, math.atan2, math.sqrt
+        xs, ys, zs = b.sail_coe_x, b.sail_coe_y, b.sail_coe_z
+
+        def apparent_wind(state, sheet, env):
+            _, _, phi, psi, u, v, p, r = state
+            wind_speed, wind_toward, current_north, current_east, _, _, _, _ = env
+            air_north = wind_speed * cos(wind_toward) - current_north
+            air_east = wind_speed * sin(wind_toward) - current_east
+            cos_phi = cos(phi)
+            cos_psi = cos(psi)
+            sin_psi = sin(psi)
+            awu = air_north * cos_psi + air_east * sin_psi - u + r * ys
+            awv = (air_east * cos_psi - air_north * sin_psi) * cos_phi - v - r * xs + p * zs
+            alpha_aw = atan2(awv, -awu)
+            if alpha_aw > sheet:
+                delta_s = sheet
+            elif alpha_aw < -sheet:
+                delta_s = -sheet
+            else:
+                delta_s = alpha_aw
+            return ApparentWind(sqrt(awu * awu + awv * awv), alpha_aw, delta_s)
+
+        return apparent_wind
+
     # ------------------------------------------------------------------ public API
+    def apparent_wind(self, state: Sequence[float], sheet: float,
+                      env: EnvSample) -> ApparentWind:
+        """Apparent wind speed and angle at the sail and the boom angle (the first fields of
+        :meth:`outputs`, with the same values, at a fraction of its cost)."""
+        return self._apparent_wind(state, sheet, env)
+
     def derivatives(self, state: Sequence[float], rudder: float, sheet: float, env: EnvSample,
                     moving_mass: float = 0.0) -> list[float]:
         """Time derivative of the state.

@@ -70,7 +70,7 @@ def measurement_to_record(m):
 def feedback_record(sim: Simulation) -> vl.ActuatorFeedbackRecord:
     """Actual servo angles after the lag, and the boom angle, at the simulation's current time."""
     return vl.ActuatorFeedbackRecord(sim.time_s, sim.rudder.angle, sim.sail.angle,
-                                     sim.outputs.sail_angle)
+                                     sim.apparent_wind.sail_angle)
 
 
 #: Lockstep latencies kept one by one: those of the first and of the most recent frames.

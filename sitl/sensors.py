@@ -573,10 +573,19 @@ class SensorSuite:
             self._started = True
         horizon = t + TIME_TOLERANCE_S
         released: list = []
+        quiet = math.inf
         for channel in self._channel_list:
-            channel.advance(horizon, state, env, plant_outputs, released)
-        self._quiet_until = min(channel.next_event_time()
-                                for channel in self._channel_list) - TIME_TOLERANCE_S
+            # A channel with nothing due is skipped (its advance would do nothing); the next
+            # event of each (next_event_time, inlined) gives the quiet interval.
+            queue = channel.queue
+            if channel.next_sample_time <= horizon or (queue and queue[0][0] <= horizon):
+                channel.advance(horizon, state, env, plant_outputs, released)
+            next_event = channel.next_sample_time
+            if queue and queue[0][0] < next_event:
+                next_event = queue[0][0]
+            if next_event < quiet:
+                quiet = next_event
+        self._quiet_until = quiet - TIME_TOLERANCE_S
         if len(released) > 1:
             released.sort(key=_release_order)
         return [entry[3] for entry in released]

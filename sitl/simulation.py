@@ -63,7 +63,9 @@ class Simulation:
         if len(self.state) != 8:
             raise ValueError("initial_state must have 8 components [x y phi psi u v p r]")
         self.env = self.environment.sample(0.0, self.state[0], self.state[1], self.state[3])
-        self.outputs = self.plant.outputs(self.state, self.sail.angle, self.env)
+        self.apparent_wind = self.plant.apparent_wind(self.state, self.sail.angle, self.env)
+        self._outputs = None
+        self._outputs_at = (self.state, self.sail.angle, self.env, 0.0)
 
     @property
     def time_s(self) -> float:
@@ -83,9 +85,22 @@ class Simulation:
         """
         t = self.time_s
         s = self.state
+        sheet = self.sail.angle
         self.env = env = self.environment.sample(t, s[0], s[1], s[3])
-        self.outputs = self.plant.outputs(s, self.sail.angle, env, rudder=self.rudder.angle)
-        return self.sensors.poll(t, s, env, self.outputs)
+        self.apparent_wind = wind = self.plant.apparent_wind(s, sheet, env)
+        self._outputs = None
+        self._outputs_at = (s, sheet, env, self.rudder.angle)
+        return self.sensors.poll(t, s, env, wind)
+
+    @property
+    def outputs(self):
+        """The plant's outputs (``sitl.plant.PlantOutputs``: apparent wind, foil angles, forces)
+        at the last :meth:`sample`, computed on first use: the sensors and the feedback need only
+        :attr:`apparent_wind`, the same first fields, which :meth:`sample` computes every step."""
+        if self._outputs is None:
+            state, sheet, env, rudder = self._outputs_at
+            self._outputs = self.plant.outputs(state, sheet, env, rudder=rudder)
+        return self._outputs
 
     def advance(self) -> None:
         """Move the servos and integrate the plant over one physics step (RK4), with the

@@ -30,5 +30,5 @@ def truth_row(sim, frame: int) -> list:
     s = sim.state
     return [f"{v:.9g}" for v in (
         sim.time_s, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], sim.rudder.angle,
-        sim.sail.angle, sim.outputs.sail_angle, sim.rudder.command, sim.sail.command,
+        sim.sail.angle, sim.apparent_wind.sail_angle, sim.rudder.command, sim.sail.command,
         sim.env.wind_speed, toward_to_from(sim.env.wind_toward))] + [frame]

@@ -11,7 +11,9 @@
   (targets 1 and 3 ms), ``rt_jitter_p99_ms`` (real time at 20 Hz, target <= 2 ms).
 - ``link``: the vehicle link's floor (``tools.perf.link_floor``): the same messages per control
   step, two processes, pymavlink over loopback UDP, nothing computed: ``link_floor_step_us``,
-  ``link_floor_rtf``; ``hil`` measures it too and gives ``hil_fraction_of_floor``.
+  ``link_floor_rtf``; ``hil`` measures it too and gives ``hil_fraction_of_floor``. Under other
+  load the wall-clock factors fall; ``inprocess_cpu_rtf`` and ``hil_cpu_rtf`` (simulated time
+  per CPU second, both processes together for the latter) are steadier for comparisons.
 - ``profile``: profiles of the in-process and the two-process runs by component, the plain
   ``plant``, ``control`` and ``hil_rtf`` figures and the link floor; rewrites
   ``docs/performance.md`` (not part of ``all``).
@@ -101,8 +103,11 @@ def bench_control(steps=20000, rtf=True):
         k += 1
     res = {"control_step_us": round(_median_us(samples[200:]), 2), "control_steps": steps}
     if rtf:
+        cpu0 = time.process_time()
         run = run_in_process(sc)
         res["inprocess_rtf"] = round(run["real_time_factor"], 1)
+        # Simulated time per CPU second: less sensitive to other jobs on the cores.
+        res["inprocess_cpu_rtf"] = round(run["sim_time_s"] / (time.process_time() - cpu0), 1)
         res["inprocess_rectangle_complete"] = run["mission_complete"]
     return res
 
@@ -161,12 +166,24 @@ def bench_hil_rtf():
     from tools.run import run_processes
     from tools.scenario import load_scenario
 
+    import resource
+
     sc = load_scenario(RECTANGLE)
     res = {}
+
+    def children_cpu_s():
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return usage.ru_utime + usage.ru_stime
+
     with tempfile.TemporaryDirectory() as tmp:
+        cpu0 = children_cpu_s()
         run = run_processes(sc, json_path=os.path.join(tmp, "rect.json"))
+        cpu = children_cpu_s() - cpu0
         st = run["processes"].get("sitl_stats", {})
         res["hil_rtf"] = round(st.get("real_time_factor", float("nan")), 1)
+        # Simulated time per CPU second of both processes (start-up and mission upload
+        # included): less sensitive to other jobs on the cores than hil_rtf.
+        res["hil_cpu_rtf"] = round(st.get("sim_time_s", float("nan")) / cpu, 1)
         res["hil_rectangle_complete"] = run["mission_complete"]
         res["latency_p50_ms"] = round(st.get("latency_p50_ms", float("nan")), 3)
         res["latency_p99_ms"] = round(st.get("latency_p99_ms", float("nan")), 3)

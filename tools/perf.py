@@ -4,12 +4,12 @@ vehicle link's floor, and ``docs/performance.md`` written from them.
 ``python -m tools.bench profile`` runs everything here and rewrites ``docs/performance.md``;
 ``python -m tools.bench link`` measures the link floor alone.
 
-- :func:`profile_in_process`: the rectangle in this process under ``cProfile`` (CPU time), every
+- :func:`profile_in_process`: the rectangle in this process under ``cProfile``, every
   function's own time attributed to a component (:func:`component_of`).
 - :func:`profile_processes`: the rectangle through the two processes in lockstep over loopback
-  UDP, each process under ``cProfile`` with a CPU-time clock (``python -m tools.perf profiled``),
-  attributed the same way; the time a process spends blocked on the other is not CPU time and
-  is reported apart (wall - CPU).
+  UDP, each process under ``cProfile`` (``python -m tools.perf profiled``), attributed the same
+  way; the time a process spends blocked in ``select`` or ``recvfrom`` waiting for the other is
+  its own row, and the start-up (imports, tables, the scenario) another.
 - :func:`link_floor`: what the vehicle link alone costs per control step: the same messages up
   (GPS_INPUT, ATTITUDE, SAILBOAT_APPARENT_WIND, ACTUATOR_OUTPUT_STATUS and the frame's end
   marker) and one HIL_ACTUATOR_CONTROLS down, packed and parsed by pymavlink, between two
@@ -41,6 +41,14 @@ REPORT = os.path.join(ROOT, "docs", "performance.md")
 #: (path inside the repository or a package, function name or None for any, component); the
 #: first match wins. Files not listed, built-ins, numpy and navlib inherit their callers'.
 COMPONENT_RULES = (
+    ("~", "<built-in method select.select>", "waiting for the other process"),
+    ("~", "<method 'recvfrom' of '_socket.socket' objects>", "waiting for the other process"),
+    ("<frozen", None, "start-up (imports, tables, scenario)"),
+    ("/yaml/", None, "start-up (imports, tables, scenario)"),
+    ("/scipy/", None, "start-up (imports, tables, scenario)"),
+    ("sitl/boat.py", None, "start-up (imports, tables, scenario)"),
+    ("sitl/scenario.py", None, "start-up (imports, tables, scenario)"),
+    ("autopilot/gains_io.py", None, "start-up (imports, tables, scenario)"),
     ("sitl/plant.py", None, "plant (RK4, forces)"),
     ("sitl/tables.py", None, "plant (RK4, forces)"),
     ("sitl/waves.py", None, "waves"),
@@ -92,12 +100,14 @@ COMPONENT_RULES = (
     ("mavlink_bridge/links.py", None, "link layer (framing, peers)"),
     ("mavlink_bridge/signing.py", None, "link layer (framing, peers)"),
 )
+STARTUP = "start-up (imports, tables, scenario)"
 #: The order of the rows in the tables.
 COMPONENTS = ("plant (RK4, forces)", "waves", "wind", "sensors", "servos", "simulation step glue",
               "navigation", "guidance", "controller", "autopilot core (modes, failsafes)",
               "records (build, validate, encode, decode)", "MAVLink pack and parse (pymavlink)",
               "link layer (framing, peers)", "socket I/O", "logging", "ground-station side",
-              "process loop", "other")
+              "process loop", "start-up (imports, tables, scenario)", "other",
+              "waiting for the other process")
 
 
 def component_of(filename: str, function: str):
@@ -150,7 +160,7 @@ def _run_profiled(out_path, module, argv):
     import cProfile
     import runpy
 
-    profiler = cProfile.Profile(time.process_time)
+    profiler = cProfile.Profile()
     sys.argv = [module] + list(argv)
     code = 0
     profiler.enable()
@@ -173,7 +183,7 @@ def profile_in_process(max_time_s=600.0):
     from tools.scenario import load_scenario
 
     sc = load_scenario(RECTANGLE)
-    profiler = cProfile.Profile(time.process_time)
+    profiler = cProfile.Profile()
     profiler.enable()
     run = run_in_process(sc, max_time_s=max_time_s)
     profiler.disable()
@@ -327,12 +337,14 @@ def _table(rows, total_s, steps, title):
 def write_report(results, path=REPORT):
     """``docs/performance.md`` from :func:`profile_all`'s results."""
     ip, pp, bench = results["in_process"], results["processes"], results["bench"]
-    total_ip = sum(ip["seconds"].values())
+    seconds_ip = dict(ip["seconds"])
+    startup_ip = seconds_ip.pop(STARTUP, 0.0)
+    total_ip = sum(seconds_ip.values())
     lines = [
         "# Performance: where the time goes",
         "",
         "Written by `python -m tools.bench profile` (`tools/perf.py`); do not edit by hand. The",
-        "profiles run under `cProfile` with a CPU-time clock, so small functions are inflated by",
+        "profiles run under `cProfile`, so small functions are inflated by",
         "the profiler's own cost: read the shares as where the time goes, and take the speeds from",
         "the un-profiled figures at the end. Built-ins, numpy and `navlib` helpers count to the",
         "component that called them.",
@@ -345,13 +357,14 @@ def write_report(results, path=REPORT):
         f"{ip['steps']} control steps (10 Hz; two physics steps each), profiled real-time factor "
         f"{ip['profiled_rtf']:.0f}.",
         "",
-        *_table(ip["seconds"], total_ip, ip["steps"], "component"),
+        *_table(seconds_ip, total_ip, ip["steps"], "component"),
+        "",
+        f"Not in the table: start-up (the simulation's tables) {startup_ip:.1f} s.",
         "",
         f"## Two processes in lockstep over loopback UDP, the rectangle's first "
         f"{pp['sim_time_s']:.0f} s",
         "",
-        f"{pp['steps']} frames; profiled real-time factor {pp['profiled_rtf'] or 0:.0f}. CPU "
-        "time per process; the rest of the wall time each process waits for the other.",
+        f"{pp['steps']} frames; profiled real-time factor {pp['profiled_rtf'] or 0:.0f}.",
         "",
     ]
     for name in ("sitl", "autopilot"):
@@ -359,12 +372,15 @@ def write_report(results, path=REPORT):
         if not part:
             lines += [f"({name}: no profile written)", ""]
             continue
-        total = sum(part["seconds"].values())
+        seconds = dict(part["seconds"])
+        waiting = seconds.pop("waiting for the other process", 0.0)
+        startup = seconds.pop(STARTUP, 0.0)
+        total = sum(seconds.values())
         lines += [f"### {name} process", "",
-                  *_table(part["seconds"], total, pp["steps"], "component"), ""]
-        if pp.get("wall_s"):
-            lines += [f"Wall {pp['wall_s']:.1f} s, CPU {total:.1f} s: waiting "
-                      f"{max(0.0, pp['wall_s'] - total):.1f} s.", ""]
+                  *_table(seconds, total, pp["steps"], "component"), "",
+                  f"Not in the table: waiting for the other process (in `select` and `recvfrom`) "
+                  f"{waiting:.1f} s, start-up (imports, tables, scenario) {startup:.1f} s, of the "
+                  f"profiled {waiting + startup + total:.1f} s.", ""]
     lines += [
         "## The un-profiled figures of the same run (`tools.bench`)",
         "",

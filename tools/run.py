@@ -186,7 +186,7 @@ class TimeSeries:
             "sway": s[5], "roll_rate": s[6], "yaw_rate": s[7],
             "rudder_cmd": out.rudder, "rudder": sim.rudder.angle, "sheet_cmd": out.sheet,
             "sheet": sim.sail.angle, "sail_angle_cmd": out.sail_angle,
-            "sail_angle": sim.outputs.sail_angle,
+            "sail_angle": sim.apparent_wind.sail_angle,
             "heading_ref": g.heading_ref if g else math.nan, "zone": g.zone if g else "none",
             "leg": leg, "xte_est": g.cross_track_error if g else math.nan, "xte_true": xte_true,
             "speed_ref": g.speed_ref if g else math.nan, "set_speed": g.set_speed if g else math.nan,
