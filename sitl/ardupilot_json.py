@@ -183,9 +183,11 @@ def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def state_record(t, north, east, roll, yaw, vel_north, vel_east, roll_rate, yaw_rate,
-                 accel_north, accel_east, wind_dir, wind_speed) -> dict:
-    """The JSON state of one frame in ArduPilot's conventions (see the module docstring).
+def state_values(t, north, east, roll, yaw, vel_north, vel_east, roll_rate, yaw_rate,
+                 accel_north, accel_east, wind_dir, wind_speed) -> tuple:
+    """The numbers of one frame's JSON state, in the order of the line (:func:`state_record`
+    names them): timestamp, gyro (3), accel_body (3), position (3), velocity (3), attitude (3),
+    windvane direction and speed.
 
     ``roll_rate`` and ``yaw_rate`` are the Euler angle rates (d roll / dt, d yaw / dt), rad/s;
     with pitch 0 the body rates are p = d roll/dt, q = d yaw/dt sin(roll), r = d yaw/dt cos(roll).
@@ -196,14 +198,22 @@ def state_record(t, north, east, roll, yaw, vel_north, vel_east, roll_rate, yaw_
     fx = cy * accel_north + sy * accel_east
     fy1 = -sy * accel_north + cy * accel_east
     fz1 = -GRAVITY
+    return (t, roll_rate, yaw_rate * sr, yaw_rate * cr, fx, cr * fy1 + sr * fz1,
+            -sr * fy1 + cr * fz1, north, east, 0.0, vel_north, vel_east, 0.0, roll, 0.0, yaw,
+            wind_dir, wind_speed)
+
+
+def state_record(*args) -> dict:
+    """The JSON state of one frame in ArduPilot's conventions (see the module docstring), from
+    the arguments of :func:`state_values`."""
+    v = state_values(*args)
     return {
-        "timestamp": t,
-        "imu": {"gyro": [roll_rate, yaw_rate * sr, yaw_rate * cr],
-                "accel_body": [fx, cr * fy1 + sr * fz1, -sr * fy1 + cr * fz1]},
-        "position": [north, east, 0.0],
-        "velocity": [vel_north, vel_east, 0.0],
-        "attitude": [roll, 0.0, yaw],
-        "windvane": {"direction": wind_dir, "speed": wind_speed},
+        "timestamp": v[0],
+        "imu": {"gyro": list(v[1:4]), "accel_body": list(v[4:7])},
+        "position": list(v[7:10]),
+        "velocity": list(v[10:13]),
+        "attitude": list(v[13:16]),
+        "windvane": {"direction": v[16], "speed": v[17]},
     }
 
 
@@ -225,8 +235,20 @@ def encode_line(record: dict) -> bytes:
     imu, wv = record["imu"], record["windvane"]
     values = (record["timestamp"], *imu["gyro"], *imu["accel_body"], *record["position"],
               *record["velocity"], *record["attitude"], wv["direction"], wv["speed"])
-    values = tuple(float(v) for v in values)
-    if not all(map(math.isfinite, values)):
+    return encode_values(tuple(float(v) for v in values))
+
+
+def encode_values(values: tuple) -> bytes:
+    """:func:`encode_line` from the floats of :func:`state_values` (the backend's own path: no
+    dictionary per frame).
+
+    Raises
+    ------
+    ValueError
+        For a non-finite number.
+    """
+    total = sum(values)        # finite iff every value is (inf - inf and nan give nan)
+    if total - total != 0.0:
         raise ValueError(f"non-finite value in the state line: {values}")
     return (_LINE % values).encode("ascii")
 
@@ -322,23 +344,23 @@ class JsonBackend:
                 self.wind = (m.apparent_angle_rad, m.apparent_speed_mps)
         if sim.steps % self.steps_per_control == 0:
             self._write_truth()
-        self._prev = list(sim.state)
+        self._prev = sim.state          # advance() replaces the state list, never changes it
         self._t0 = sim.time_s
         sim.advance()
-        self._next = list(sim.state)
+        self._next = sim.state
 
     def _write_truth(self):
         if self._truth_fh is not None:
             from sitl.truth_log import truth_row
             self._truth.writerow(truth_row(self.sim, self.last_count or 0))
 
-    def _held_record(self):
+    def _held_values(self):
         """Moored at the initial pose: no motion, the timestamp still advancing."""
         s, out = self.sim.state, self.sim.apparent_wind
-        return state_record(self.t_offset, s[0], s[1], s[2], s[3], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        return state_values(self.t_offset, s[0], s[1], s[2], s[3], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                             _wrap(-out.apparent_wind_angle), out.apparent_wind_speed)
 
-    def _record(self, frac):
+    def _frame_values(self, frac):
         """The state at ``t0 + frac dt`` inside the current step (frac 1: its end).
 
         Rates are differences from the previous frame sent (the mean over the frame), so that
@@ -369,7 +391,7 @@ class JsonBackend:
             wind = (_wrap(-out.apparent_wind_angle), out.apparent_wind_speed)
         else:
             wind = self.wind
-        return state_record(self.t_offset + t, north, east, roll, yaw, vn, ve, d_roll, d_yaw,
+        return state_values(self.t_offset + t, north, east, roll, yaw, vn, ve, d_roll, d_yaw,
                             an, ae, wind[0], wind[1])
 
     # --- protocol -------------------------------------------------------------------------
@@ -396,7 +418,7 @@ class JsonBackend:
         if self.last_count is None:
             # First frame of a run: the initial state at t = 0, nothing stepped yet.
             self._apply_servos(pkt.pwm)
-            line = encode_line(self._held_record() if self.held else self._record(0.0))
+            line = encode_values(self._held_values() if self.held else self._frame_values(0.0))
         elif self.held:
             # Moored: ArduPilot's clock runs (its EKF converges, it arms and enters AUTO) while
             # the plant waits at t = 0 for the release (SIGUSR1), so every controller's run
@@ -406,10 +428,10 @@ class JsonBackend:
                 self.t_offset += self.frame_dt
                 self.say(f"released at ArduPilot time {self.t_offset:.2f} s: simulation t = 0")
                 self._apply_servos(pkt.pwm)
-                line = encode_line(self._record(0.0))
+                line = encode_values(self._frame_values(0.0))
             else:
                 self.t_offset += self.frame_dt
-                line = encode_line(self._held_record())
+                line = encode_values(self._held_values())
         else:
             if pkt.frame_count > self.last_count + 1:
                 self.lost_frames += pkt.frame_count - self.last_count - 1
@@ -418,7 +440,7 @@ class JsonBackend:
             while frame_time > self.sim.time_s + 1e-9:
                 self._apply_servos(pkt.pwm)
                 self._physics_step()
-            line = encode_line(self._record((frame_time - self._t0) / self.sim.dt))
+            line = encode_values(self._frame_values((frame_time - self._t0) / self.sim.dt))
             self.frames += 1
         self.last_count = pkt.frame_count
         self.last_line = line
