@@ -349,6 +349,8 @@ def write_report(results, path=REPORT):
         "the un-profiled figures at the end. Built-ins, numpy and `navlib` helpers count to the",
         "component that called them.",
         "",
+        f"Profiled tree: {results.get('commit', 'unknown')}.",
+        "",
         f"Machine: {os.cpu_count()} cores, 1-minute load average {results['load_avg']:.1f} at the",
         "start (other jobs on the cores lower every figure; compare figures of one run).",
         "",
@@ -399,12 +401,24 @@ def write_report(results, path=REPORT):
     return path
 
 
+def _commit():
+    """The profiled tree's commit (``+ changes`` when the work tree differs), or "unknown"."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, text=True,
+                              capture_output=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=ROOT, text=True,
+                               capture_output=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return (head + (" + changes" if dirty else "")) if head else "unknown"
+
+
 def profile_all(in_process_s=600.0, processes_s=300.0, path=REPORT):
     """Profile both runs, measure the plain figures, write ``docs/performance.md``; returns the
     plain figures."""
     from tools import bench
 
-    results = {"load_avg": os.getloadavg()[0]}
+    results = {"load_avg": os.getloadavg()[0], "commit": _commit()}
     results["in_process"] = profile_in_process(in_process_s)
     results["processes"] = profile_processes(processes_s)
     figures = {}
