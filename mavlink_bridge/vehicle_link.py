@@ -29,6 +29,9 @@ It is idempotent: ``quantise(quantise(r)) == quantise(r)``.
 from __future__ import annotations
 
 import math
+import operator
+import struct
+from types import SimpleNamespace
 from typing import Callable
 
 from .dialect import sailboat as mavlink
@@ -166,6 +169,67 @@ def encode(record: VehicleRecord, config: VehicleLinkConfig = DEFAULT_CONFIG) ->
     except KeyError:
         raise TypeError(f"not a vehicle-link record: {type(record).__name__}") from None
     return encoder(record, config)
+
+
+# ---------------------------------------------------------------------------------------------
+# Packing (message object -> MAVLink 2 frame), the bytes of pymavlink's ``pack`` in less time
+# ---------------------------------------------------------------------------------------------
+_HEADER_V2 = struct.Struct("<BBBBBBBHB")
+_CRC = struct.Struct("<H")
+_LAYOUTS: dict = {}
+
+
+def _layout(message_type):
+    """(scalar fields getter or None, [(name, array length)]) of a message type, in wire order;
+    None for a type with text fields (pymavlink converts those as it packs)."""
+    layout = _LAYOUTS.get(message_type, ())
+    if layout == ():
+        fields = list(zip(message_type.ordered_fieldnames, message_type.array_lengths))
+        if "char" in message_type.fieldtypes:
+            _LAYOUTS[message_type] = None
+            return None
+        scalars_only = not any(length for _, length in fields)
+        getter = operator.attrgetter(*message_type.ordered_fieldnames) if scalars_only else None
+        layout = _LAYOUTS[message_type] = (getter, fields)
+    return layout
+
+
+def pack_message(message: mavlink.MAVLink_message, mav: mavlink.MAVLink) -> bytes:
+    """The MAVLink 2 frame of a message: the same bytes as ``message.pack(mav)``
+    (tests/test_fast_paths.py) without pymavlink's per-frame objects. A signed link, and a
+    message with text fields (none in this contract), take pymavlink's own path. ``mav.seq`` is
+    read, not advanced (as ``pack`` does)."""
+    layout = _layout(type(message))
+    if layout is None or mav.signing.sign_outgoing:
+        return message.pack(mav)
+    getter, fields = layout
+    if getter is not None:
+        values = getter(message)
+        if len(fields) == 1:
+            values = (values,)
+    else:
+        values = []
+        for name, length in fields:
+            if length:
+                values.extend(getattr(message, name))
+            else:
+                values.append(getattr(message, name))
+    payload = message.unpacker.pack(*values)
+    # MAVLink 2 drops the payload's trailing zero bytes, keeping at least one.
+    payload = payload[:max(1, len(payload.rstrip(b"\0")))]
+    msg_id = message.id
+    header = _HEADER_V2.pack(253, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
+                             msg_id & 0xFFFF, msg_id >> 16)
+    crc = mavlink.x25crc(header[1:] + payload)
+    crc.accumulate(bytes((message.crc_extra,)))
+    return header + payload + _CRC.pack(crc.crc)
+
+
+def pack(record: VehicleRecord, mav: mavlink.MAVLink,
+         config: VehicleLinkConfig = DEFAULT_CONFIG) -> bytes:
+    """A record as the MAVLink 2 frame a link sends (:func:`encode`, then
+    :func:`pack_message`)."""
+    return pack_message(encode(record, config), mav)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -316,13 +380,87 @@ def decode(message, config: VehicleLinkConfig = DEFAULT_CONFIG) -> VehicleRecord
 # ---------------------------------------------------------------------------------------------
 _QUANTISE_PACKER = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
 _QUANTISE_PARSER = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+_FLOAT32 = struct.Struct("<f")
+
+
+def _float32(value: float) -> float:
+    """A float as a ``float`` field of a MAVLink payload carries it (IEEE single, nearest)."""
+    return _FLOAT32.unpack(_FLOAT32.pack(value))[0]
+
+
+# The fields each decoder reads, with the values the receiving end unpacks from the payload:
+# the encoders' values, float fields rounded to float32 (struct "f", as pymavlink packs them).
+def _wire_gps(record: GpsRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    return SimpleNamespace(
+        time_usec=_ticks(record.time_s, 1.0e6), ignore_flags=GPS_INPUT_IGNORED,
+        fix_type=record.fix_type, lat=int(round(record.lat_deg * 1.0e7)),
+        lon=int(round(record.lon_deg * 1.0e7)), vn=_float32(record.vel_north_mps),
+        ve=_float32(record.vel_east_mps), horiz_accuracy=_float32(record.eph_m),
+        satellites_visible=record.satellites)
+
+
+def _wire_attitude(record: AttitudeRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    return SimpleNamespace(
+        time_boot_ms=_ticks(record.time_s, 1.0e3), roll=_float32(record.roll_rad),
+        yaw=_float32(wrap_angle(record.heading_rad)), rollspeed=_float32(record.roll_rate_rps),
+        yawspeed=_float32(record.yaw_rate_rps))
+
+
+def _wire_wind(record: ApparentWindRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6),
+                           speed=_float32(record.speed_mps),
+                           angle=_float32(wrap_angle(record.angle_rad)))
+
+
+def _wire_command(record: ActuatorCommandRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    controls = [0.0] * 16
+    controls[RUDDER_CHANNEL] = _float32(
+        _clamp(record.rudder_rad / config.rudder_limit_rad, -1.0, 1.0))
+    controls[SHEET_CHANNEL] = _float32(_clamp(record.sheet_rad / config.sheet_max_rad, 0.0, 1.0))
+    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), controls=controls,
+                           flags=record.frame << FRAME_SHIFT)
+
+
+def _wire_feedback(record: ActuatorFeedbackRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    actuator = [0.0] * 32
+    actuator[RUDDER_CHANNEL] = _float32(record.rudder_rad)
+    actuator[SHEET_CHANNEL] = _float32(record.sheet_rad)
+    actuator[SAIL_ANGLE_CHANNEL] = _float32(record.sail_angle_rad)
+    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), active=FEEDBACK_ACTIVE_MASK,
+                           actuator=actuator)
+
+
+def _wire_frame_end(record: FrameEndRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), frame=record.frame)
+
+
+#: record type -> (its wire values, its decoder): the quantisation without packing and parsing.
+_WIRE: dict[type, tuple[Callable, Callable]] = {
+    GpsRecord: (_wire_gps, _decode_gps),
+    AttitudeRecord: (_wire_attitude, _decode_attitude),
+    ApparentWindRecord: (_wire_wind, _decode_wind),
+    ActuatorCommandRecord: (_wire_command, _decode_command),
+    ActuatorFeedbackRecord: (_wire_feedback, _decode_feedback),
+    FrameEndRecord: (_wire_frame_end, _decode_frame_end),
+}
+
+
+def quantise_wire(record: VehicleRecord, config: VehicleLinkConfig = DEFAULT_CONFIG) -> VehicleRecord:
+    """:func:`quantise` the long way: encode, pack into MAVLink 2 bytes, parse those bytes and
+    decode them (the code path of :class:`mavlink_bridge.links.Link`). The reference that the
+    fast path is tested against (tests/test_fast_paths.py)."""
+    packed = encode(record, config).pack(_QUANTISE_PACKER)
+    message = _QUANTISE_PARSER.decode(bytearray(packed))
+    return decode_or_raise(message, config)
 
 
 def quantise(record: VehicleRecord, config: VehicleLinkConfig = DEFAULT_CONFIG) -> VehicleRecord:
     """Return the record exactly as the receiving end of a link would decode it.
 
-    Encodes, packs into MAVLink 2 bytes, parses those bytes and decodes them: the same code path
-    as :class:`mavlink_bridge.links.Link`, so in-process runs see the link's quantisation.
+    The values a receiver unpacks (the encoder's, float fields rounded to float32) go through the
+    same decoder and validation as :class:`mavlink_bridge.links.Link` uses, without building the
+    bytes: the same record as :func:`quantise_wire`, which packs and parses, in a tenth of the
+    time; in-process runs see the link's quantisation.
 
     Parameters
     ----------
@@ -344,9 +482,11 @@ def quantise(record: VehicleRecord, config: VehicleLinkConfig = DEFAULT_CONFIG) 
         If the receiving side would reject the record (cannot happen for a record that passed its
         constructor; raised rather than returning a different value).
     """
-    packed = encode(record, config).pack(_QUANTISE_PACKER)
-    message = _QUANTISE_PARSER.decode(bytearray(packed))
-    return decode_or_raise(message, config)
+    try:
+        wire, decoder = _WIRE[type(record)]
+    except KeyError:
+        raise TypeError(f"not a vehicle-link record: {type(record).__name__}") from None
+    return decoder(wire(record, config), config)
 
 
 class VehicleLinkCodec:
@@ -369,6 +509,10 @@ class VehicleLinkCodec:
     def encode(self, record: VehicleRecord) -> mavlink.MAVLink_message:
         """Encode a record (see :func:`encode`)."""
         return encode(record, self.config)
+
+    def pack(self, record: VehicleRecord, mav: mavlink.MAVLink) -> bytes:
+        """A record as a MAVLink 2 frame (see :func:`pack`)."""
+        return pack(record, mav, self.config)
 
     def decode(self, message) -> VehicleRecord | None:
         """Decode a contract message; on rejection count it and return ``None``. Never raises."""
@@ -428,6 +572,9 @@ __all__ = [
     "decode_or_raise",
     "encode",
     "is_contract_message",
+    "pack",
+    "pack_message",
     "quantise",
+    "quantise_wire",
     "wrap_angle",
 ]

@@ -9,6 +9,14 @@
   target <= 100 us; ``inprocess_rtf``, the in-process real-time factor on the rectangle.
 - ``hil``: ``hil_rtf`` (lockstep over UDP, target >= 100), ``latency_p50_ms`` / ``latency_p99_ms``
   (targets 1 and 3 ms), ``rt_jitter_p99_ms`` (real time at 20 Hz, target <= 2 ms).
+- ``link``: the vehicle link's floor (``tools.perf.link_floor``): the same messages per control
+  step, two processes, pymavlink over loopback UDP, nothing computed: ``link_floor_step_us``,
+  ``link_floor_rtf``; ``hil`` measures it too and gives ``hil_fraction_of_floor``. Under other
+  load the wall-clock factors fall; ``inprocess_cpu_rtf`` and ``hil_cpu_rtf`` (simulated time
+  per CPU second, both processes together for the latter) are steadier for comparisons.
+- ``profile``: profiles of the in-process and the two-process runs by component, the plain
+  ``plant``, ``control`` and ``hil_rtf`` figures and the link floor; rewrites
+  ``docs/performance.md`` (not part of ``all``).
 - ``soak``: ``soak_rss_growth_mb``, the growth of the resident memory of both processes together
   over a long lockstep run (default 4 simulated hours, ``--hours``) with gusts and waves on
   repeated legs, from the end of the warm-up to the end, target <= 5 MB; and the loop's timing
@@ -95,8 +103,11 @@ def bench_control(steps=20000, rtf=True):
         k += 1
     res = {"control_step_us": round(_median_us(samples[200:]), 2), "control_steps": steps}
     if rtf:
+        cpu0 = time.process_time()
         run = run_in_process(sc)
         res["inprocess_rtf"] = round(run["real_time_factor"], 1)
+        # Simulated time per CPU second: less sensitive to other jobs on the cores.
+        res["inprocess_cpu_rtf"] = round(run["sim_time_s"] / (time.process_time() - cpu0), 1)
         res["inprocess_rectangle_complete"] = run["mission_complete"]
     return res
 
@@ -118,15 +129,8 @@ def bench_hil(rt_seconds=60.0):
     from tools.scenario import load_scenario
 
     sc = load_scenario(RECTANGLE)
-    res = {}
+    res = bench_hil_rtf()
     with tempfile.TemporaryDirectory() as tmp:
-        run = run_processes(sc, json_path=os.path.join(tmp, "rect.json"))
-        st = run["processes"].get("sitl_stats", {})
-        res["hil_rtf"] = round(st.get("real_time_factor", float("nan")), 1)
-        res["hil_rectangle_complete"] = run["mission_complete"]
-        res["latency_p50_ms"] = round(st.get("latency_p50_ms", float("nan")), 3)
-        res["latency_p99_ms"] = round(st.get("latency_p99_ms", float("nan")), 3)
-        res["hil_missed_frames"] = st.get("missed_frames")
         # Real time, 20 Hz.
         port = free_udp_port()
         stats = os.path.join(tmp, "rt_stats.json")
@@ -150,6 +154,58 @@ def bench_hil(rt_seconds=60.0):
         res["rt_rate_hz"] = round(rt["rate_hz"], 3)
         res["rt_overruns"] = rt["overruns"]
     return res
+
+
+def bench_hil_rtf():
+    """``hil_rtf`` and the lockstep latencies (see :func:`bench_hil`), with the vehicle link's
+    floor measured in the same run (``tools.perf.link_floor``: the link alone, nothing computed)
+    and ``hil_fraction_of_floor`` = hil_rtf / link_floor_rtf."""
+    import tempfile
+
+    from tools.perf import link_floor
+    from tools.run import run_processes
+    from tools.scenario import load_scenario
+
+    import resource
+
+    sc = load_scenario(RECTANGLE)
+    res = {}
+
+    def children_cpu_s():
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return usage.ru_utime + usage.ru_stime
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cpu0 = children_cpu_s()
+        run = run_processes(sc, json_path=os.path.join(tmp, "rect.json"))
+        cpu = children_cpu_s() - cpu0
+        st = run["processes"].get("sitl_stats", {})
+        res["hil_rtf"] = round(st.get("real_time_factor", float("nan")), 1)
+        # Simulated time per CPU second of both processes (start-up and mission upload
+        # included): less sensitive to other jobs on the cores than hil_rtf.
+        res["hil_cpu_rtf"] = round(st.get("sim_time_s", float("nan")) / cpu, 1)
+        res["hil_rectangle_complete"] = run["mission_complete"]
+        res["latency_p50_ms"] = round(st.get("latency_p50_ms", float("nan")), 3)
+        res["latency_p99_ms"] = round(st.get("latency_p99_ms", float("nan")), 3)
+        res["hil_missed_frames"] = st.get("missed_frames")
+    res.update(link_floor())
+    res["hil_fraction_of_floor"] = round(res["hil_rtf"] / res["link_floor_rtf"], 3)
+    return res
+
+
+def bench_profile():
+    """Profile the in-process and the two-process runs by component, measure the plain figures
+    and the link floor, and rewrite docs/performance.md (``tools.perf``)."""
+    from tools.perf import profile_all
+
+    return profile_all()
+
+
+def bench_link():
+    """The vehicle link's floor alone (``tools.perf.link_floor``)."""
+    from tools.perf import link_floor
+
+    return link_floor()
 
 
 #: The soak's lap: the paper's rectangle closed on itself (W1 0,0 W2 0,600 W3 1800,600
@@ -465,7 +521,10 @@ def bench_ardupilot(max_time_s=600.0, frames=5000):
 
 
 FAMILIES = {"plant": bench_plant, "control": bench_control, "hil": bench_hil, "soak": bench_soak,
-            "campaign": bench_campaign, "ardupilot": bench_ardupilot}
+            "campaign": bench_campaign, "ardupilot": bench_ardupilot, "link": bench_link,
+            "profile": bench_profile}
+#: Families that ``all`` leaves out: ``profile`` reruns the others and rewrites a document.
+NOT_IN_ALL = ("profile",)
 
 
 def main(argv=None):
@@ -480,7 +539,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if not (math.isfinite(args.hours) and args.hours > 0):
         ap.error("--hours must be positive")
-    names = sorted(FAMILIES) if args.family == "all" else [args.family]
+    names = ([n for n in sorted(FAMILIES) if n not in NOT_IN_ALL] if args.family == "all"
+             else [args.family])
     results = {}
     for name in names:
         print(f"[bench] {name} ...", file=sys.stderr, flush=True)
