@@ -405,6 +405,7 @@ class AutopilotCore:
             self._mode = Mode.LOITER
             self.loiter_point = seg.loiter_point
             self._loiter_holding = False
+            self._loiter_start = (nav.north, nav.east)
             self._events.append(Event(EventKind.LOITER))
             return self._loiter(nav, dt, t)
         self._complete()
@@ -425,11 +426,16 @@ class AutopilotCore:
             return self._safe("loiter")
         if self._guidance_target is None or self._guidance_target[0] != "rtl":
             self._rtl_start = (nav.north, nav.east)
-        g = self._follow(("rtl", self._rtl_start), [self._rtl_start, (0.0, 0.0)],
+        r = self.config.loiter_radius_m
+        g = self._follow(("rtl", self._rtl_start), [self._rtl_start, (0.0, 0.0, r)],
                          self.config.default_speed_mps, nav, dt)
         for ev in g.events:
             if ev.kind in _FORWARDED_EVENTS:
                 self._events.append(ev)
+        if g.mission_complete:
+            # Home passed outside the radius (docs/guidance.md#finish-on-the-point): a new leg
+            # from here, never the old leg's extension.
+            self._guidance_target = None
         return self._control(nav, g, dt)
 
     def _loiter(self, nav, dt, t):
@@ -444,8 +450,12 @@ class AutopilotCore:
         if self._loiter_holding:
             return self._safe("loiter")
         g = self._follow(("loiter", self._loiter_start, self.loiter_point),
-                         [self._loiter_start, self.loiter_point], self.config.default_speed_mps,
+                         [self._loiter_start, (pn, pe, 0.5 * r)], self.config.default_speed_mps,
                          nav, dt)
+        if g.mission_complete:
+            # The point passed outside half the radius (docs/guidance.md#finish-on-the-point):
+            # sail back to it on a new leg from here.
+            self._loiter_start = (nav.north, nav.east)
         return self._control(nav, g, dt)
 
     def step(self, time_s: float) -> CoreStatus:

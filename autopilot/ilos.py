@@ -11,6 +11,13 @@ from autopilot.path import wrap_angle
 from autopilot.types import GYBE, TACK, GuidanceOutput, NavState
 
 
+#: The zigzag corridor near a leg's end is never narrower than this fraction of the end
+#: waypoint's acceptance radius (docs/guidance.md#finish-on-the-point): the last board then
+#: crosses the perpendicular through the waypoint inside the radius, and the tacks stay a board
+#: apart (a tack every few metres would only be delayed by TACK_MIN_TIME).
+FINISH_FLOOR_FRACTION = 0.5
+
+
 # ---------------------------------------------------------------------------------------------
 # Composite ILOS (the paper)
 # ---------------------------------------------------------------------------------------------
@@ -152,7 +159,9 @@ class CompositeILOS(GuidanceBase):
                 # (deviation, TACK_LEAD): the boat keeps moving out while it turns.
                 predicted = y_e + p.maneuver_lead_time * self._lateral_rate(nav, psi_r, speed,
                                                                             beta)
-                candidate = schmitt_tack_side(predicted, distance, zeta)
+                corridor = self._finish_corridor(nav, distance, zeta, off_axis, half_plus,
+                                                 half_minus)
+                candidate = schmitt_tack_side(predicted, corridor, zeta)
                 since_last = self._time - self._last_maneuver_time
                 # A due tack also waits until the boat is fast enough to carry it through.
                 if (candidate != zeta and since_last >= p.min_maneuver_interval
@@ -186,6 +195,27 @@ class CompositeILOS(GuidanceBase):
             self._last_maneuver_time = self._time
         self._rate.update(heading_ref, dt, discontinuity or changed)
         return self._output(heading_ref, zone, tack_side, events, psi_tw)
+
+    def _finish_corridor(self, nav: NavState, distance: float, zeta: int, off_axis: float,
+                         half_plus: float, half_minus: float) -> float:
+        """Half width of the zigzag corridor for the Schmitt trigger (24)/(26), m: d_c on the open
+        leg, narrowed near the leg's end to the lay line of the board the boat would tack onto,
+        never below half the end waypoint's acceptance radius (docs/guidance.md#finish-on-the-point).
+
+        With zeta = +1 the boat heads for -y_e and tacks onto the zeta = -1 board, which crosses
+        the path at half_minus - off_axis; with s the along-track distance to the leg's end, that
+        board fetches the end point from y_e = -s tan(half_minus - off_axis). The heading's angle
+        is used (the course lies the leeway further off the wind): it underestimates the lay
+        line, so the boat tacks a little early, never overstands the mark.
+        """
+        path = self._path
+        leg = path.leg
+        to_go = leg.length - leg.along(nav.north, nav.east)
+        crossing = (half_minus - off_axis) if zeta == 1 else (half_plus + off_axis)
+        if not 0.0 < crossing < 0.5 * math.pi:
+            return distance
+        floor = FINISH_FLOOR_FRACTION * path.target_radius
+        return min(distance, max(floor, to_go * math.tan(crossing)))
 
     def _crosswind_heading(self, nav: NavState, psi_r: float, y_e: float, beta: float,
                            psi_tw: float, speed: float, dt: float) -> float:

@@ -265,6 +265,12 @@ class PathTracker:
         return self.legs[self.leg_index]
 
     @property
+    def target_radius(self) -> float:
+        """Acceptance radius of the waypoint the active leg ends at, m."""
+        end = self.waypoints[self.leg_index + 1]
+        return self._radius_default if end.acceptance_radius is None else end.acceptance_radius
+
+    @property
     def target_index(self) -> int:
         """Index of the waypoint the active leg ends at."""
         return self.leg_index + 1
@@ -272,8 +278,7 @@ class PathTracker:
     def _reached(self, leg: Leg, north: float, east: float, anticipation: float = 0.0) -> bool:
         if leg.degenerate:
             return True
-        end = self.waypoints[self.leg_index + 1]
-        radius = self._radius_default if end.acceptance_radius is None else end.acceptance_radius
+        radius = self.target_radius
         if math.hypot(north - leg.end_north, east - leg.end_east) <= radius:
             return True
         return leg.along(north, east) >= leg.length - anticipation

@@ -347,16 +347,21 @@ def test_kinematic_zigzag_survives_wind_shift_into_hysteresis_band():
     # inside the 5 deg hysteresis): still upwind, and both boards still cross the path.
     p = GuidanceParams()
     g = CompositeILOS(p)
-    g.set_path([(0.0, 0.0), (1500.0, 0.0)])
+    # 3000 m: the wind is at 48 deg from about 1000 m on; the last 460 m are left out of the
+    # band's reach, where the near board (5 deg across the path) fetches the end point from
+    # inside d_c and the corridor narrows to its lay line (docs/guidance.md#finish-on-the-point).
+    length = 3000.0
+    g.set_path([(0.0, 0.0), (length, 0.0)])
     log = sail_kinematic(g, (0.0, 0.0), 0.0, 0.0,
                          wind_of_time=lambda t: min(48.0, t / 10.0) * DEG)
     assert log[-1][3].mission_complete
     assert {out.zone for (_, _, _, out) in log} == {"upwind"}
-    ye = [cross_track(nn, ee, (0.0, 0.0), (1500.0, 0.0)) for (_, nn, ee, _) in log]
+    ye = [cross_track(nn, ee, (0.0, 0.0), (length, 0.0)) for (_, nn, ee, _) in log]
+    open_leg = [y for y, (_, nn, _, _) in zip(ye, log) if 1000.0 <= nn <= length - 460.0]
     # The far board now crosses the path at 93 deg (not 45), so the kinematic boat overshoots d_c
     # more while it turns through ~100 deg; the zigzag still holds the band.
     assert max(abs(y) for y in ye) <= p.tack_distance + 15.0
-    assert max(ye) >= p.tack_distance - 1.0 and min(ye) <= -p.tack_distance + 1.0
+    assert max(open_leg) >= p.tack_distance - 1.0 and min(open_leg) <= -p.tack_distance + 1.0
     # Every board stays at least theta_max off the wind (course = heading here, no sideslip),
     # within the lag of the 2 s wind filter behind a wind veering at 0.1 deg/s (0.2 deg).
     for t, _, _, out in log[300:]:
