@@ -122,7 +122,9 @@ def build_ground_station(vehicle, urls: Sequence[str], *, mission_store=None,
         component_id=config.component_id, dialect=mavlink, logger=logger,
         # The vehicle reloads its plan before the GCS hears MISSION_ACK, so a MISSION_START sent
         # on the ACK runs the new mission.
-        on_mission_changed=lambda items, current: server[0]._call_vehicle("mission_changed"))
+        on_mission_changed=lambda items, current: server[0]._call_vehicle("mission_changed"),
+        mission_status=(vehicle.mission_state if hasattr(vehicle, "mission_state") else None),
+        statustext=lambda severity, text: server[0].statustext(severity, text))
     param_server = None
     if parameter_store is not None:
         param_server = ParamServer(

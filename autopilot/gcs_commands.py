@@ -13,7 +13,8 @@ from autopilot.modes import MANUAL_INPUT_MODES, SUPPORTED_MODES, Mode
 from mavlink_bridge.dialect import sailboat as mavlink
 from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
     MAV_CMD_COMPONENT_ARM_DISARM, MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_DO_SET_MISSION_CURRENT,
-    MAV_CMD_DO_SET_MODE, MAV_CMD_GET_HOME_POSITION, MAV_CMD_MISSION_START,
+    MAV_CMD_DO_SET_HOME, MAV_CMD_DO_SET_MODE, MAV_CMD_GET_HOME_POSITION, MAV_CMD_MISSION_START,
+    MAV_CMD_RUN_PREARM_CHECKS,
     MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_RESULT_ACCEPTED,
     MAV_RESULT_DENIED, MAV_RESULT_FAILED, MAV_RESULT_TEMPORARILY_REJECTED, MAV_SEVERITY_WARNING)
 from mavlink_bridge.gcs_encoding import (RC_IGNORE, RC_PWM_VALID, RC_RELEASE, RUDDER_NEUTRAL,
@@ -61,6 +62,9 @@ class VehicleCommands:
             MAV_CMD_MISSION_START: self._cmd_mission_start,
             MAV_CMD_COMPONENT_ARM_DISARM: self._cmd_arm_disarm,
             MAV_CMD_GET_HOME_POSITION: self._cmd_get_home_position,
+            MAV_CMD_DO_SET_HOME: self._cmd_do_set_home,
+            MAV_CMD_RUN_PREARM_CHECKS: lambda params, ctx: self._vehicle_result(
+                "run_prearm_checks"),
         })
 
     def _poll_vehicle(self, now: float) -> None:
@@ -171,6 +175,19 @@ class VehicleCommands:
         if not (math.isfinite(speed) and 0.0 < speed <= self.config.max_set_speed_mps):
             raise Refused(MAV_RESULT_DENIED, "command_out_of_range")
         return self._vehicle_result("set_speed", speed)
+
+    def _cmd_do_set_home(self, params: tuple, ctx: Context) -> int:
+        """p1 1: here (the current fix); 0: p5 latitude, p6 longitude (deg; COMMAND_INT: deg
+        * 1e7), as ArduPilot."""
+        use_current = integer_param(params[0], 0, 1)
+        if use_current:
+            return self._vehicle_result("set_home", None, None)
+        scale = 1e-7 if ctx.command_int else 1.0
+        lat, lon = float(params[4]) * scale, float(params[5]) * scale
+        if not (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90.0
+                and abs(lon) <= 180.0) or (lat == 0.0 and lon == 0.0):
+            raise Refused(MAV_RESULT_DENIED, "command_out_of_range")
+        return self._vehicle_result("set_home", lat, lon)
 
     def _cmd_get_home_position(self, params: tuple, ctx: Context):
         home = self._build_home_position()

@@ -43,7 +43,7 @@ from mavlink_bridge import links as mlinks
 from mavlink_bridge import vehicle_link as vl
 from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
     MAV_AUTOPILOT_GENERIC, MAV_MODE_FLAG_SAFETY_ARMED, MAV_TYPE_SURFACE_BOAT)
-from mavlink_bridge.mission import MissionStore
+from mavlink_bridge.mission import HomePosition, MissionStore
 from navlib.geodesy import geodetic_to_ned
 from navlib.persistence import atomic_write_text
 
@@ -216,12 +216,21 @@ class AutopilotProcess(VehicleAdapter):
         self.state_dir = args.state_dir or os.path.join(
             os.path.expanduser("~"), ".local", "state", "ilos-sailboat", f"instance-{args.instance}")
         os.makedirs(self.state_dir, exist_ok=True)
-        self.mission_store = MissionStore(os.path.join(self.state_dir, "mission.json"))
+        # ArduPilot's convention: mission item 0 is home (docs/ground-station.md).
+        self.mission_store = MissionStore(os.path.join(self.state_dir, "mission.json"),
+                                          home_item=True)
         home = args.home
         stored_home = self.mission_store.home
         if home is None and stored_home is not None:
             home = (stored_home.latitude_deg, stored_home.longitude_deg)
         self.home = home
+        # A home given (--home, DO_SET_HOME) is kept at arming; otherwise home is the first fix,
+        # then the fix at arming (docs/ground-station.md#restart-and-home).
+        self.home_locked = args.home is not None
+        self.last_fix = None             # the last GPS record (pre-arm checks, home at arming)
+        self.resume_pending = None       # the mode a restart resumes once the checks pass
+        self.resume_home = None
+        self.mission_started = False
         self.parameter_store = ParameterStore(parameter_definitions(),
                                               os.path.join(self.state_dir, "params.json"))
         self.core = AutopilotCore(CoreConfig(
@@ -250,6 +259,8 @@ class AutopilotProcess(VehicleAdapter):
             self._log.writerow(LOG_COLUMNS)
         self.gcs = None
         self._setup_gcs()
+        if args.home is not None:
+            self.mission_store.set_home(HomePosition.from_degrees(*args.home))
         self._load_mission(initial=True)
         self._restore_state()
 
@@ -286,24 +297,25 @@ class AutopilotProcess(VehicleAdapter):
 
     # --- state that survives a restart ----------------------------------------------------------
     def _restore_state(self):
-        """Mode and arming survive a restart (a watchdog reset at sea must keep sailing; ArduPilot
-        restores the armed state after a watchdog reset the same way)."""
+        """Boot disarmed in HOLD with the stored mission and current item, as ArduPilot boots; a
+        resume (BOOT_RESUME, or --auto) waits for the first fix and the pre-arm checks, and is
+        refused from a home more than BOOT_RESUME_DIST away (vehicle_adapter._check_resume)."""
+        stored = None
         try:
             with open(self._state_path, encoding="utf-8") as fh:
-                st = json.load(fh)
-            self.core.arm(bool(st.get("armed", False)))
-            self.core.set_mode(int(st.get("mode", Mode.HOLD)))
-            self.say(f"restored mode {Mode(self.core.mode).name}, "
-                     f"{'armed' if self.core.armed else 'disarmed'}, mission item "
-                     f"{self.mission_store.current}")
+                stored = json.load(fh)
+            if not isinstance(stored, dict):
+                raise ValueError("not a JSON object")
         except FileNotFoundError:
-            self.say("no stored mode: starting disarmed in HOLD")
+            pass
         except (OSError, ValueError, TypeError) as exc:
             self.say(f"ignoring unreadable {self._state_path}: {exc}")
-        if self.args.auto and self.mission_store.items:
-            self.core.arm(True)
-            self.core.set_mode(Mode.AUTO)
-            self._save_state()
+            stored = None
+        items = len(self.mission_store.items)
+        self.say(f"disarmed in HOLD; mission of {items} items kept"
+                 + (f" at item {self.mission_store.current}" if items > 1 else ""))
+        self._plan_resume(stored)
+        self._save_state()
 
     def _save_state(self):
         atomic_write_text(self._state_path, json.dumps({"mode": int(self.core.mode),
@@ -314,14 +326,14 @@ class AutopilotProcess(VehicleAdapter):
         if self.home is None:
             self.core.set_plan([], None)
             return
-        self.core.set_plan(plan_from_items(items, *self.home), self.mission_store.current)
+        # Item 0 is home, never a navigation target (ArduPilot's convention).
+        self.core.set_plan(plan_from_items(items[1:], *self.home), self.mission_store.current)
         if not initial:
             self.say(f"mission loaded: {len(items)} items")
 
     def _set_home(self, lat, lon):
         self.home = (lat, lon)
         self.core.set_home(lat, lon)
-        from mavlink_bridge.mission import HomePosition
         self.mission_store.set_home(HomePosition.from_degrees(lat, lon))
         self._load_mission()
         self.say(f"home set to {lat:.7f}, {lon:.7f}")
@@ -366,7 +378,18 @@ class AutopilotProcess(VehicleAdapter):
             deliver_record(self.core, rec)
         else:
             deliver_record(self.core, rec, self.clock_map.to_local(rec.time_s, now - self.t0))
-        if self.home is None and isinstance(rec, vl.GpsRecord) and rec.fix_type >= 3:
+        if isinstance(rec, vl.GpsRecord):
+            first = self.last_fix is None or self.last_fix.fix_type < vl.GPS_MIN_FIX_TYPE
+            self.last_fix = rec
+            if first and rec.fix_type >= vl.GPS_MIN_FIX_TYPE:
+                self._first_fix(rec)
+
+    def _first_fix(self, rec):
+        """Home is the first 3D fix unless it was given (ArduPilot); a pending resume is first
+        checked against the stored home (so a new launch site refuses it)."""
+        self._check_resume()
+        if not self.home_locked and self.resume_pending is None and (
+                self.home is None or not self.core.armed):
             self._set_home(rec.lat_deg, rec.lon_deg)
 
     def _check_time_reset(self, t):
@@ -388,6 +411,8 @@ class AutopilotProcess(VehicleAdapter):
 
     def _after_step(self, t, frame, status, prev_fs):
         core = self.core
+        if self.resume_pending is not None:
+            self._check_resume()
         out = status.output
         for ev in status.events:
             kind = ev.kind
@@ -570,7 +595,8 @@ def build_parser():
                     help="where the mission, parameters and mode persist "
                          "(default ~/.local/state/ilos-sailboat/instance-N)")
     ap.add_argument("--auto", action="store_true",
-                    help="arm and start the stored mission at start-up")
+                    help="arm and start the stored mission at start-up, once the pre-arm checks "
+                         "pass (refused more than BOOT_RESUME_DIST from the stored home)")
     ap.add_argument("--log", default=None, help="write one CSV row per control step here")
     ap.add_argument("--stats", default=None, help="write loop timing statistics (JSON) at exit")
     ap.add_argument("--signing-key", default=None,

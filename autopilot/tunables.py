@@ -47,6 +47,19 @@ CORE_PARAMETERS = (
     ("SERVO_SHEET_MAX", math.degrees(_CORE.sheet_max_rad), 10.0, 90.0, "deg",
      "sheet limit (fully eased): every sheet command is clipped to [0, this]; MANUAL full scale",
      False),
+    # Arming and restart (autopilot/arming.py, docs/ground-station.md#arming).
+    ("ARMING_CHECK", 1.0, 0.0, 1.0, "",
+     "1: pre-arm checks before every arming (ARM, MISSION_START, resume); 0: none (as "
+     "ArduPilot's ARMING_CHECK 0)", False),
+    ("ARM_GPS_EPH", 5.0, 0.5, 100.0, "m",
+     "pre-arm: the GPS's horizontal accuracy (1 sigma) must be at most this (ArduPilot checks "
+     "HDOP against GPS_HDOP_GOOD; the vehicle link carries the accuracy itself)", False),
+    ("BOOT_RESUME", 0.0, 0.0, 1.0, "",
+     "1: after a restart, resume the mission armed in the mode the autopilot was armed in (AUTO, "
+     "RTL, LOITER), once the pre-arm checks pass; 0: boot disarmed in HOLD (ArduPilot)", False),
+    ("BOOT_RESUME_DIST", 500.0, 0.0, 100000.0, "m",
+     "a resume (BOOT_RESUME, --auto) is refused when the first fix is further than this from "
+     "the stored home: the boat is at another launch site", False),
 )
 
 

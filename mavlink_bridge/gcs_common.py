@@ -116,6 +116,7 @@ class Context:
     link_state: LinkState
     sender: tuple
     now: float
+    command_int: bool = False   # a COMMAND_INT: params 5, 6 are x, y (deg * 1e7 for positions)
 
 
 # Message types owned by the mission server (MISSION_SET_CURRENT is handled here: the vehicle

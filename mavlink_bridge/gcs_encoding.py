@@ -10,6 +10,7 @@ SENSOR_GPS = "gps"
 SENSOR_AHRS = "ahrs"
 SENSOR_ANEMOMETER = "anemometer"
 SENSOR_VEHICLE_LINK = "vehicle link"
+SENSOR_PREARM = "prearm"   # not a sensor: the pre-arm checks' result (MAVSDK's is_armable)
 SENSOR_NAMES = (SENSOR_GPS, SENSOR_AHRS, SENSOR_ANEMOMETER, SENSOR_VEHICLE_LINK)
 
 UINT16_MAX = 65535
@@ -26,6 +27,9 @@ SENSOR_BITS = {
     SENSOR_ANEMOMETER: mavlink.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE,
     # The vehicle link carries the servo commands: without it the outputs do not reach the boat.
     SENSOR_VEHICLE_LINK: mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS,
+    # Present and enabled always; healthy when armed or when no pre-arm check fails (common.xml:
+    # "Always healthy when armed"). ArduPilot reports it so; MAVSDK's is_armable reads it.
+    SENSOR_PREARM: mavlink.MAV_SYS_STATUS_PREARM_CHECK,
 }
 """``sensor_health()`` name -> ``MAV_SYS_STATUS_SENSOR`` bits reported in ``SYS_STATUS``."""
 

@@ -458,7 +458,7 @@ class GroundStationProtocol(ABC):
     def _on_command_int(self, message, ctx: Context) -> None:
         params = (message.param1, message.param2, message.param3, message.param4,
                   float(message.x), float(message.y), message.z)
-        self._run_command(message, params, ctx)
+        self._run_command(message, params, Context(ctx.link_state, ctx.sender, ctx.now, True))
 
     def _run_command(self, message, params: tuple, ctx: Context) -> None:
         if not self._for_us(message.target_system, message.target_component):

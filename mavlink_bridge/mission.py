@@ -114,6 +114,7 @@ class MissionItemError(ValueError):
     def __init__(self, result: int, reason: str):
         self.result = int(result)
         self.result_name = mission_result_name(self.result)
+        self.reason = reason
         super().__init__(f"{reason} ({self.result_name})")
 
 
@@ -458,6 +459,11 @@ class MissionStore:
         Capacity and item limits (items loaded from disk are validated against them).
     logger : logging.Logger, optional
         Where load errors go (default: this module's logger).
+    home_item : bool
+        ArduPilot's convention (the autopilot's, docs/ground-station.md): item 0 is home. It is
+        written whenever home is set (a mission of home alone when there was none), replaced
+        by home in every upload, and a cleared mission keeps it; navigation starts at item 1.
+        False: sequence 0 is the first mission item, as common.xml has it.
 
     Notes
     -----
@@ -465,8 +471,9 @@ class MissionStore:
     """
 
     def __init__(self, path=None, limits: MissionLimits = DEFAULT_LIMITS,
-                 logger: Optional[logging.Logger] = None):
+                 logger: Optional[logging.Logger] = None, home_item: bool = False):
         self.path = os.fspath(path) if path is not None else None
+        self.home_item = bool(home_item)
         self.limits = limits
         self._log = logger or _log
         self._lock = threading.Lock()
@@ -511,12 +518,23 @@ class MissionStore:
             validate_item(it, self.limits)
         self._check_current(current, len(new_items))
         with self._lock:
+            new_items = self._with_home(new_items, self._home)
             self._write(new_items, current, self._home)
             self._items, self._current = new_items, current
 
     def clear(self) -> None:
-        """Make the mission empty (current item 0)."""
+        """Make the mission empty (current item 0); with ``home_item``, home alone stays."""
         self.replace((), 0)
+
+    def _with_home(self, items: tuple, home: Optional[HomePosition]) -> tuple:
+        """``items`` with item 0 made the home item (``home_item`` and a known home only)."""
+        if not self.home_item or home is None:
+            return items
+        item = MissionItem(seq=0, frame=MAV_FRAME_GLOBAL, command=MAV_CMD_NAV_WAYPOINT,
+                           current=0, autocontinue=1, param1=0.0, param2=0.0, param3=0.0,
+                           param4=0.0, x=home.latitude_e7, y=home.longitude_e7,
+                           z=float(home.altitude_m))
+        return (item,) + tuple(items[1:])
 
     def set_current(self, seq: int) -> None:
         """Make item ``seq`` current (persisted, so a restart resumes there).
@@ -535,9 +553,10 @@ class MissionStore:
     def set_home(self, home: Optional[HomePosition]) -> None:
         """Set (or forget, with ``None``) the home position."""
         with self._lock:
-            if home != self._home:
-                self._write(self._items, self._current, home)
-                self._home = home
+            items = self._with_home(self._items, home)
+            if home != self._home or items != self._items:
+                self._write(items, self._current, home)
+                self._home, self._items = home, items
 
     @staticmethod
     def _check_current(current: int, count: int) -> None:

@@ -138,6 +138,10 @@ class MissionServer:
         ``mission_status() -> (mission_state, mission_mode)`` for ``MISSION_CURRENT`` (the
         ``MISSION_STATE`` enum and the autopilot's mission mode); by default NO_MISSION for an
         empty mission, UNKNOWN otherwise, and mode 0.
+    statustext : callable, optional
+        ``statustext(severity, text)`` for the texts the server says (a refused upload names
+        the item and the reason), e.g. a ground-station server's, which chunks long texts; by
+        default one STATUSTEXT through ``send``, cut at 50 characters.
     dialect : module, optional
         The pymavlink dialect module whose message classes are used (default
         ``pymavlink.dialects.v20.ardupilotmega``); any dialect that includes common.xml works.
@@ -161,7 +165,8 @@ class MissionServer:
                  on_mission_changed: Optional[Callable] = None,
                  on_current_changed: Optional[Callable] = None,
                  mission_status: Optional[Callable] = None, dialect=None,
-                 logger: Optional[logging.Logger] = None):
+                 logger: Optional[logging.Logger] = None,
+                 statustext: Optional[Callable] = None):
         self.store = store
         self._send = send
         self.system_id = int(system_id)
@@ -170,6 +175,7 @@ class MissionServer:
         self.on_mission_changed = on_mission_changed
         self.on_current_changed = on_current_changed
         self.mission_status = mission_status
+        self._say = statustext
         self._mav = dialect or _ardupilotmega
         self._log = logger or logging.getLogger(__name__)
         self._upload: Optional[_Upload] = None
@@ -321,6 +327,9 @@ class MissionServer:
             mission_type=MAV_MISSION_TYPE_MISSION))
 
     def _statustext(self, severity: int, text: str) -> None:
+        if self._say is not None:
+            self._say(severity, text)
+            return
         self._send(self._mav.MAVLink_statustext_message(
             severity=severity, text=text[:STATUSTEXT_MAX_CHARS].encode("ascii", "replace")))
 
@@ -412,6 +421,9 @@ class MissionServer:
             self._upload = None
             self._completed = (sender, seq, now, exc.result)
             self._log.info("mission upload from %s refused at item %d: %s", sender, seq, exc)
+            # MAVProxy and QGroundControl show only the ACK's code: say which item and why.
+            self._statustext(MAV_SEVERITY_WARNING,
+                             f"Mission upload refused: item {seq}: {exc.reason}")
             self._ack(sender, exc.result)
             return
         up.items.append(item)
@@ -429,7 +441,9 @@ class MissionServer:
             new = old[:up.first] + tuple(up.items) + old[up.stop:]
             current = self.store.current if self.store.current < len(new) else 0
         else:
-            new, current = tuple(up.items), 0
+            # Item 0 is home in ArduPilot's convention: the mission starts at 1.
+            new = tuple(up.items)
+            current = 1 if self.store.home_item and len(new) > 1 else 0
         self._commit(sender, new, current, now, final_seq=up.stop - 1)
 
     def _commit(self, partner: Sender, items: Sequence[MissionItem], current: int, now: float,

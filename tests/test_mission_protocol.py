@@ -444,8 +444,12 @@ def test_pure_repeated_refused_item_gets_the_same_refusal():
     bad = MissionItem(seq=0, frame=3, command=22)
     v.item(bad, 0, now=1.0)
     v.item(bad, 0, now=1.1)                   # a repeat (the GCS missed the refusal)
-    assert _summary(v.take()) == [("REQ", 0, 255), ("ACK", MAV_MISSION_UNSUPPORTED, 255),
-                                  ("ACK", MAV_MISSION_UNSUPPORTED, 255)]
+    sent = v.take()
+    # The refusal is said once, naming the item and the reason (issue 13, point 4).
+    assert _summary(sent) == [("REQ", 0, 255), ("STATUSTEXT",),
+                              ("ACK", MAV_MISSION_UNSUPPORTED, 255),
+                              ("ACK", MAV_MISSION_UNSUPPORTED, 255)]
+    assert sent[1].text.startswith("Mission upload refused: item 0: command 22")
     v.item(bad, 1, now=1.2)                   # any other item: no transfer
     assert _summary(v.take()) == [("ACK", MAV_MISSION_ERROR, 255)]
 

@@ -31,7 +31,8 @@ def run_tool(*argv):
 
 @pytest.fixture
 def vehicle():
-    store = MissionStore()
+    # ArduPilot's convention, as the autopilot keeps it: item 0 is home.
+    store = MissionStore(home_item=True)
     store.set_home(HOME)
     with VehicleHarness(store=store) as v:
         yield v
@@ -146,13 +147,16 @@ def test_plan_upload_download_round_trip_via_the_tool(vehicle, tmp_path):
     planfile.write_plan(source, qgc_plan())
     status, out, err = run_tool("upload", str(source), "--connect", vehicle.gcs_url, *FAST)
     assert status == 0, err
-    assert "upload: 5/5 items" in out and "uploaded 5 items" in out
-    assert [it.command for it in vehicle.store.items] == [178, 16, 16, 17, 20]
+    # plannedHomePosition is item 0 (the vehicle writes its own home there).
+    assert "upload: 6/6 items" in out and "uploaded 6 items" in out
+    assert [it.command for it in vehicle.store.items] == [16, 178, 16, 16, 17, 20]
+    assert (vehicle.store.items[0].x, vehicle.store.items[0].y) == (HOME.latitude_e7,
+                                                                   HOME.longitude_e7)
 
     target = tmp_path / "back.plan"
     status, out, err = run_tool("download", str(target), "--connect", vehicle.gcs_url, *FAST)
     assert status == 0, err
-    assert "downloaded 5 items" in out
+    assert "downloaded 6 items" in out
     back = planfile.read_plan(target)
     original = qgc_plan()
     assert set(back) >= {"fileType", "version", "groundStation", "mission", "geoFence",
@@ -191,11 +195,12 @@ def test_waypoints_upload_and_download_via_the_tool(vehicle, tmp_path):
     source.write_text(WAYPOINTS)
     status, out, err = run_tool("upload", str(source), "--connect", vehicle.gcs_url, *FAST)
     assert status == 0, err
-    assert "mission.waypoints:2: item 0 is the home position" in out and "not uploaded" in out
+    assert "mission.waypoints:2: line 0 is home (item 0" in out
     items = vehicle.store.items
-    assert [it.command for it in items] == [16, 178, 16, 20]
-    assert (items[0].x, items[0].y, items[0].param2) == (473985099, 85451002, 5.0)
-    assert (items[2].x, items[2].y, items[2].param1) == (-474001234, -85501234, 2.5)
+    assert [it.command for it in items] == [16, 16, 178, 16, 20]
+    assert (items[0].x, items[0].y) == (HOME.latitude_e7, HOME.longitude_e7)   # the vehicle's
+    assert (items[1].x, items[1].y, items[1].param2) == (473985099, 85451002, 5.0)
+    assert (items[3].x, items[3].y, items[3].param1) == (-474001234, -85501234, 2.5)
 
     target = tmp_path / "back.waypoints"
     status, out, err = run_tool("download", str(target), "--connect", vehicle.gcs_url, *FAST)
@@ -212,11 +217,11 @@ def test_waypoints_upload_and_download_via_the_tool(vehicle, tmp_path):
         assert (got.param1, got.param2, got.param3, got.param4) == \
             (want.param1, want.param2, want.param3, want.param4)
         assert (got.x, got.y, got.z) == (want.x, want.y, want.z)
-    assert rows[1].current == 1 and all(r.current == 0 for r in rows[2:])
+    assert rows[1].current == 1 and all(r.current == 0 for r in rows[2:])   # item 1 current
     # ... and reading it back for upload gives the same mission
     again = tool.load_mission_file(target)
-    assert [it.message_fields() for it in again.items] == \
-        [dict(it.message_fields(), current=0) for it in items]
+    assert [it.message_fields() for it in again.items[1:]] == \
+        [dict(it.message_fields(), current=0) for it in items[1:]]
 
 
 def test_waypoints_without_home_line(vehicle, tmp_path):
@@ -226,13 +231,14 @@ def test_waypoints_without_home_line(vehicle, tmp_path):
     status, out, err = run_tool("upload", str(source), "--no-home-line", "--connect",
                                 vehicle.gcs_url, *FAST)
     assert status == 0, err
-    assert [it.x for it in vehicle.store.items] == [471000000, 472000000]
+    assert [it.x for it in vehicle.store.items] == [HOME.latitude_e7, 471000000, 472000000]
 
 
 def test_download_without_home_uses_the_first_waypoint(tmp_path):
     store = MissionStore()
     store.replace([MissionItem(seq=0, frame=2, command=178, param1=1, param2=2),
-                   MissionItem.from_global(1, 16, 10.5, 20.25)])
+                   MissionItem(seq=1, frame=2, command=178, param1=1, param2=2),
+                   MissionItem.from_global(2, 16, 10.5, 20.25)])
     with VehicleHarness(store=store) as v:
         target = tmp_path / "x.waypoints"
         status, out, err = run_tool("download", str(target), "--connect", v.gcs_url, *FAST)
@@ -264,12 +270,12 @@ def test_bad_waypoints_file_names_the_line(tmp_path):
 ])
 def test_invalid_item_is_reported_before_connecting(tmp_path, row, needle):
     lines = WAYPOINTS.splitlines()
-    lines[5] = row                       # line 6: seq 3 in the file, mission item 2 (home dropped)
+    lines[5] = row                       # line 6: seq 3 in the file, mission item 3
     bad = tmp_path / "bad.waypoints"
     bad.write_text("\n".join(lines) + "\n")
     status, out, err = run_tool("upload", str(bad), "--connect", "udpout:127.0.0.1:9", *FAST)
     assert status == 2
-    assert "bad.waypoints:6 (file seq 3): item 2: " in err and needle in err
+    assert "bad.waypoints:6: item 3: " in err and needle in err
 
 
 def test_bad_plan_file_names_the_place(tmp_path):
@@ -282,11 +288,12 @@ def test_bad_plan_file_names_the_place(tmp_path):
     bad.write_text(json.dumps(doc))
     status, out, err = run_tool("upload", str(bad), "--connect", "udpout:127.0.0.1:9", *FAST)
     assert status == 2
-    assert "mission.items[3]: item 3" in err and "MAV_MISSION_INVALID_PARAM6_Y" in err
+    assert "mission.items[3]: item 4" in err and "MAV_MISSION_INVALID_PARAM6_Y" in err
 
 
 def test_refused_item_names_result_seq_and_line(vehicle, tmp_path):
-    vehicle.store.replace([MissionItem.from_global(0, 16, 1.0, 2.0)])
+    vehicle.store.replace([MissionItem.from_global(0, 16, 1.0, 2.0),
+                           MissionItem.from_global(1, 16, 1.0, 2.0)])
     lines = WAYPOINTS.splitlines()
     lines[5] = "3\t0\t3\t22\t0\t0\t0\t0\t0\t0\t10\t1"          # NAV_TAKEOFF, not checked locally
     source = tmp_path / "takeoff.waypoints"
@@ -294,9 +301,9 @@ def test_refused_item_names_result_seq_and_line(vehicle, tmp_path):
     status, out, err = run_tool("upload", str(source), "--no-check", "--connect",
                                 vehicle.gcs_url, *FAST)
     assert status == 1
-    assert "refused item 2" in err and "takeoff.waypoints:6" in err
+    assert "refused item 3" in err and "takeoff.waypoints:6" in err
     assert "MAV_MISSION_UNSUPPORTED" in err
-    assert [it.x for it in vehicle.store.items] == [10000000]    # previous mission intact
+    assert [it.x for it in vehicle.store.items] == [HOME.latitude_e7, 10000000]   # kept
 
 
 def test_no_vehicle():
@@ -321,7 +328,10 @@ def test_clear_set_current_start(vehicle):
     assert vehicle.start_commands == [(0.0, 0.0)] and "mission started" in out
     status, out, err = run_tool("clear", "--connect", vehicle.gcs_url, *FAST)
     assert status == 0, err
-    assert vehicle.store.items == () and "mission cleared" in out
+    # A cleared mission keeps home as item 0 (ArduPilot's), nothing to sail to.
+    assert len(vehicle.store.items) == 1 and "mission cleared" in out
+    assert (vehicle.store.items[0].x, vehicle.store.items[0].y) == (HOME.latitude_e7,
+                                                                   HOME.longitude_e7)
 
 
 def test_start_refused():
@@ -339,7 +349,7 @@ def test_tool_listening_with_udpin(tmp_path):
         status, out, err = run_tool("upload", str(source), "--connect",
                                     f"udpin:127.0.0.1:{port}", *FAST)
     assert status == 0, err
-    assert len(store.items) == 5
+    assert len(store.items) == 6                       # plannedHomePosition as item 0
     assert "vehicle: system 1 component 1" in out
 
 
@@ -347,12 +357,22 @@ def test_load_mission_file_reports_the_home_line(tmp_path):
     source = tmp_path / "m.waypoints"
     source.write_text(WAYPOINTS)
     loaded = tool.load_mission_file(source)
-    assert len(loaded.items) == 4
-    assert loaded.locations == [f"{source}:{line} (file seq {seq})"
-                                for line, seq in ((3, 1), (5, 2), (6, 3), (7, 4))]
-    assert any("home position" in n for n in loaded.notes)
+    assert len(loaded.items) == 5                      # line 0 (home) is item 0
+    assert loaded.locations == [f"{source}:{line}" for line in (2, 3, 5, 6, 7)]
+    assert any("line 0 is home" in n for n in loaded.notes)
+    # --no-home-line: every line is a mission item, a home item goes in front.
     kept = tool.load_mission_file(source, home_line=False)
-    assert len(kept.items) == 5 and kept.items[0].x == 473977419
+    assert len(kept.items) == 6 and kept.items[1].x == 473977419
+    assert kept.locations[1] == f"{source}:2 (file seq 0)"
     doc = copy.deepcopy(qgc_plan())
     planfile.write_plan(tmp_path / "m.plan", doc)
-    assert len(tool.load_mission_file(tmp_path / "m.plan").items) == 5
+    assert len(tool.load_mission_file(tmp_path / "m.plan").items) == 6
+
+
+def test_empty_file_is_refused_unless_allowed(tmp_path):
+    # Point 6 of issue 13: an empty file would clear the vehicle's mission without a word.
+    source = tmp_path / "empty.waypoints"
+    source.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.39\t8.54\t0\t1\n")
+    status, out, err = run_tool("upload", str(source), "--connect", "udpout:127.0.0.1:9", *FAST)
+    assert status == 2 and "no mission items after home" in err and "--allow-empty" in err
+    assert len(tool.load_mission_file(source, allow_empty=True).items) == 1

@@ -17,16 +17,19 @@ operation with the MAVLink mission protocol's timeouts and retries
 
 Files (the format is recognised from the content on upload, from the extension on download):
 
+ArduPilot's mission convention, the autopilot's (docs/ground-station.md): item 0 is home (the
+vehicle replaces it with its own home on upload), the mission proper starts at item 1.
+
 - QGC WPL 110 ``.waypoints`` (:mod:`tools.waypoints`). ArduPilot's tools write the home position
-  as line 0 of such a file. **Upload** drops that line (it is not a mission item: the protocol's
-  sequence 0 is the first mission item) and says so; it does not set the vehicle's home, which the
-  autopilot takes from its first GPS fix. ``--no-home-line`` uploads a file whose line 0 is a
-  real mission item. **Download** writes the vehicle's home (``HOME_POSITION``, asked for with
-  ``MAV_CMD_REQUEST_MESSAGE``) as line 0, so that ArduPilot tools read the file back correctly;
-  if the vehicle reports no home, the first waypoint's position is written there instead, with a
-  warning.
-- QGroundControl ``.plan`` (:mod:`tools.plan`); ``plannedHomePosition`` is likewise not uploaded
-  and is set from the vehicle's home on download.
+  as line 0 of such a file: **upload** sends every line as it is, line 0 as item 0 (it does not
+  move the vehicle's home; ``DO_SET_HOME`` does). ``--no-home-line``: the file has no home line,
+  a home item is put in front (file seq k is item k + 1). **Download** writes item 0 as line 0
+  with the vehicle's home (``HOME_POSITION``, asked for with ``MAV_CMD_REQUEST_MESSAGE``), so
+  ArduPilot tools read the file back as they wrote it.
+- QGroundControl ``.plan`` (:mod:`tools.plan`): ``plannedHomePosition`` is item 0 on upload and
+  the vehicle's home on download.
+- A file with nothing after home is refused (it would clear the vehicle's mission without a
+  word) unless ``--allow-empty``; ``clear`` is the operation that clears.
 
 Before connecting, every item is checked as the vehicle will check it
 (:func:`mavlink_bridge.mission.validate_item`), and a bad file is reported with its line (or
@@ -43,7 +46,7 @@ import math
 import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional
 
 os.environ["MAVLINK20"] = "1"  # MAVLink 2 (mission_type) before pymavlink.mavutil is imported
@@ -111,18 +114,29 @@ def _waypoint_to_item(wp: wpl.WaypointItem, seq: int, where: str) -> MissionItem
                        param3=wp.param3, param4=wp.param4, x=coords[0], y=coords[1], z=wp.z)
 
 
-def load_mission_file(path, home_line: bool = True, check: bool = True) -> LoadedMission:
-    """Read a ``.waypoints`` or ``.plan`` file into mission items.
+def home_item(lat_deg: float = 0.0, lon_deg: float = 0.0, altitude_m: float = 0.0) -> MissionItem:
+    """Item 0 of an ArduPilot mission: home (``NAV_WAYPOINT``, frame ``GLOBAL``); the vehicle
+    replaces it with its own home on upload."""
+    return MissionItem(seq=0, frame=MAV_FRAME_GLOBAL, command=MAV_CMD_NAV_WAYPOINT, current=0,
+                       autocontinue=1, param1=0.0, param2=0.0, param3=0.0, param4=0.0,
+                       x=round(lat_deg * 1e7), y=round(lon_deg * 1e7), z=float(altitude_m))
+
+
+def load_mission_file(path, home_line: bool = True, check: bool = True,
+                      allow_empty: bool = False) -> LoadedMission:
+    """Read a ``.waypoints`` or ``.plan`` file into mission items, ArduPilot's convention: item
+    0 is home (the vehicle replaces it with its own), the mission starts at item 1.
 
     Parameters
     ----------
     path : str or os.PathLike
     home_line : bool
-        ``.waypoints`` only: line 0 is ArduPilot's home position and is dropped (if it is a
-        ``NAV_WAYPOINT`` with sequence 0, the convention :func:`tools.waypoints.mission_items`
-        recognises).
+        ``.waypoints`` only: line 0 is ArduPilot's home position (uploaded as item 0). False:
+        the file has no home line; a home item is put in front, and file seq k is item k + 1.
     check : bool
         Validate every item as the vehicle will (:func:`mavlink_bridge.mission.validate_item`).
+    allow_empty : bool
+        Accept a file with nothing after home (the upload then clears the vehicle's mission).
 
     Raises
     ------
@@ -135,21 +149,27 @@ def load_mission_file(path, home_line: bool = True, check: bool = True) -> Loade
         if _is_plan_text(path):
             doc = planfile.read_plan(path)
             pairs = planfile.mission_items(doc, path)
-            items = [p[0] for p in pairs]
-            locations = [p[1] for p in pairs]
-            notes.append(f"{path}: plannedHomePosition is not uploaded (sequence 0 is the first "
-                         f"mission item)")
+            planned = doc.get("mission", {}).get("plannedHomePosition") or [0.0, 0.0, 0.0]
+            items = [home_item(*(float(v or 0.0) for v in planned[:3]))] + [
+                replace(p[0], seq=p[0].seq + 1) for p in pairs]
+            locations = [f"{path}: mission.plannedHomePosition"] + [p[1] for p in pairs]
+            notes.append(f"{path}: plannedHomePosition is item 0 (home, ArduPilot convention: "
+                         f"the vehicle replaces it with its own home)")
         else:
             rows = wpl.read_waypoints(path)
             lines = _item_line_numbers(path)
-            kept = wpl.mission_items(rows, skip_home=home_line)
-            dropped = len(rows) - len(kept)
-            if dropped:
-                notes.append(f"{path}:{lines[0]}: item 0 is the home position (ArduPilot "
-                             f"convention): not uploaded")
             items, locations = [], []
-            for seq, (wp, line) in enumerate(zip(kept, lines[dropped:])):
-                # The protocol's seq differs from the file's when the home line was dropped.
+            if not home_line or not rows or len(wpl.mission_items(rows, skip_home=True)) == \
+                    len(rows):
+                items.append(home_item())
+                locations.append(f"{path}: (home item added)")
+                notes.append(f"{path}: no home line: item 0 (home) added, file seq k is item "
+                             f"k + 1")
+            else:
+                notes.append(f"{path}:{lines[0]}: line 0 is home (item 0; the vehicle replaces "
+                             f"it with its own home)")
+            for wp, line in zip(rows, lines):
+                seq = len(items)
                 where = f"{path}:{line}" + ("" if wp.seq == seq else f" (file seq {wp.seq})")
                 items.append(_waypoint_to_item(wp, seq, where))
                 locations.append(where)
@@ -157,6 +177,9 @@ def load_mission_file(path, home_line: bool = True, check: bool = True) -> Loade
         raise MissionFileError(str(exc)) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise MissionFileError(f"{path}: {exc}") from None
+    if len(items) <= 1 and not allow_empty:
+        raise MissionFileError(f"{path}: no mission items after home: uploading it would clear "
+                               f"the vehicle's mission (--allow-empty to do that)")
     if check:
         for item, where in zip(items, locations):
             try:
@@ -176,16 +199,20 @@ def save_mission_file(path, items, home: Optional[HomePosition], vehicle_type: i
         Notes for the user (e.g. the home position was unknown).
     """
     notes = []
+    # Item 0 is the vehicle's home (ArduPilot's convention); HOME_POSITION when it answers.
+    if home is None and items and items[0].frame in GLOBAL_FRAMES:
+        home = HomePosition(items[0].x, items[0].y, float(items[0].z))
+    mission = list(items[1:])
     if os.fspath(path).lower().endswith(".plan"):
         if home is None:
             notes.append("the vehicle reported no home position: plannedHomePosition is the "
                          "first waypoint")
-        doc = planfile.plan_document(items, home, firmware_type=autopilot,
+        doc = planfile.plan_document(mission, home, firmware_type=autopilot,
                                      vehicle_type=vehicle_type)
         planfile.write_plan(path, doc)
         return notes
     if home is None:
-        first = next((it for it in items if it.frame in GLOBAL_FRAMES
+        first = next((it for it in mission if it.frame in GLOBAL_FRAMES
                       and it.command in POSITIONAL_COMMANDS), None)
         lat, lon = (first.x / 1e7, first.y / 1e7) if first is not None else (0.0, 0.0)
         home_row = wpl.WaypointItem(0, 0, MAV_FRAME_GLOBAL, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0,
@@ -193,12 +220,13 @@ def save_mission_file(path, items, home: Optional[HomePosition], vehicle_type: i
         notes.append("the vehicle reported no home position: line 0 (home) is the first "
                      "waypoint's position")
     else:
-        home_row = wpl.WaypointItem(0, 0, MAV_FRAME_GLOBAL, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0,
-                                    home.latitude_deg, home.longitude_deg, home.altitude_m, 1)
+        home_row = wpl.WaypointItem(0, items[0].current if items else 0, MAV_FRAME_GLOBAL,
+                                    MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, home.latitude_deg,
+                                    home.longitude_deg, home.altitude_m, 1)
     rows = [home_row]
-    for it in items:
+    for it in mission:
         scale = 1e7 if it.frame in GLOBAL_FRAMES else 1.0
-        rows.append(wpl.WaypointItem(it.seq + 1, it.current, it.frame, it.command, it.param1,
+        rows.append(wpl.WaypointItem(it.seq, it.current, it.frame, it.command, it.param1,
                                      it.param2, it.param3, it.param4, it.x / scale,
                                      it.y / scale, it.z, it.autocontinue))
     wpl.write_waypoints(path, rows)
@@ -280,7 +308,10 @@ def build_parser() -> argparse.ArgumentParser:
     up = sub.add_parser("upload", help="upload FILE as the vehicle's mission")
     up.add_argument("file")
     up.add_argument("--no-home-line", action="store_true",
-                    help=".waypoints: line 0 is a mission item, not ArduPilot's home position")
+                    help=".waypoints: line 0 is a mission item, not ArduPilot's home position "
+                         "(a home item is put in front)")
+    up.add_argument("--allow-empty", action="store_true",
+                    help="upload a file with no items after home (clears the mission)")
     up.add_argument("--no-check", action="store_true",
                     help="do not check items before sending (the vehicle decides)")
     down = sub.add_parser("download", help="download the vehicle's mission to FILE")
@@ -328,7 +359,7 @@ def main(argv=None, out=None, err=None) -> int:
     if args.operation == "upload":
         try:
             loaded = load_mission_file(args.file, home_line=not args.no_home_line,
-                                       check=not args.no_check)
+                                       check=not args.no_check, allow_empty=args.allow_empty)
         except MissionFileError as exc:
             print(f"error: {exc}", file=err)
             return EXIT_FILE

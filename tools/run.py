@@ -404,8 +404,9 @@ def run_processes(scenario, controller=None, seed=None, json_path=None, clock="l
         ("sitl_out", "sitl.out"), ("autopilot_out", "autopilot.out"))}
     export_waypoints(sc, files["mission"])
     loaded = load_mission_file(files["mission"])
+    # Item 0 is home (ArduPilot's convention): the scenario's W1 is the first waypoint after it.
     first_wp_seq = next(i for i, it in enumerate(loaded.items)
-                        if it.command == mavlink.MAV_CMD_NAV_WAYPOINT)
+                        if i > 0 and it.command == mavlink.MAV_CMD_NAV_WAYPOINT)
     vport, gport = free_udp_port(), free_udp_port()
     procs = []
     conn = None
