@@ -241,6 +241,8 @@ class VehicleAdapter:
         if self._param("ARMING_CHECK") and self.prearm_failures(mode == Mode.AUTO):
             return          # waits for the sensors; said once they pass, or at an ARM attempt
         self.resume_pending = None
+        if mode == Mode.AUTO and self.mission_store.current == 0:
+            self.set_mission_current(1)          # item 0 is home
         self._arm_now()
         self.core.set_mode(mode)
         self.mission_started = mode == Mode.AUTO

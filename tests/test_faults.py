@@ -486,7 +486,7 @@ def test_impaired_vehicle_link_10pct_loss_20ms_delay_completes_in_order(processe
           f"{1000 * down.mean_delay_s:.1f} ms; SITL got {st['commands_received']} commands for "
           f"{st['frames']} frames; failsafes: {len(lines_with(out, 'failsafe: '))}")
     assert done and "mission complete" in out, out[-3000:]
-    assert reached == [2, 3, 4, 5]      # W1 (seq 1) is the start of the first leg
+    assert reached == [3, 4, 5, 6]      # W1 (item 2; item 0 is home) starts the first leg
     assert 0.08 < up.dropped / up.received < 0.12 and 0.08 < down.dropped / down.received < 0.12
     assert 0.015 < up.mean_delay_s < 0.035 and 0.015 < down.mean_delay_s < 0.035
 
@@ -617,7 +617,7 @@ def test_gps_outage_30s_mid_crosswind_leg_fails_safe_and_resumes(processes, tmp_
     assert severity == [2]                                     # MAV_SEVERITY_CRITICAL
     assert bad_during >= 3 and good_during == 0 and bad_before == 0 and good_before > 0
     assert [int(r["mode"]) for r in during] == [AUTO] * len(during)
-    assert reached_sequence(run.out) == [2]
+    assert reached_sequence(run.out) == [3]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -670,7 +670,7 @@ def test_anemometer_failure_sails_on_held_wind_estimate_then_holds(processes, tm
           f"{held_error:.1f} deg off the wind's direction); SYS_STATUS anemometer "
           f"unhealthy {bad}/{good + bad} in the first fallback, control bits healthy "
           f"{control_good}/{control_good + control_bad}; complete {complete}")
-    assert complete and reached_sequence(run.out) == [2]
+    assert complete and reached_sequence(run.out) == [3]
     # The short outage: no failsafe at all, the controller keeps steering.
     assert not [r for r in run.rows(short0, short0 + short_len + 1.0) if r["failsafe"]]
     assert not safe_state_rows(short_rows)
@@ -754,7 +754,7 @@ def test_fuzz_100k_random_and_10k_corrupted_datagrams_on_every_port(processes, t
     sc = scenario_file(tmp_path, "double_rectangle", waypoints=DOUBLE_RECTANGLE, max_time_s=6000)
     run = Run(processes, tmp_path, sc)
     gcs = run.gcs
-    assert gcs.pump(60.0, lambda: "reached waypoint 2" in run.ap.output())
+    assert gcs.pump(60.0, lambda: "reached waypoint 3" in run.ap.output())
     reference = mission_items(sc)
     assert mission_key(gcs.client().download()) == mission_key(reference)
     params_before = gcs.param_list()
@@ -889,7 +889,7 @@ def test_hostile_values_are_refused_and_nothing_nan_reaches_the_servos(processes
     sc = scenario_file(tmp_path, "double_rectangle", waypoints=DOUBLE_RECTANGLE, max_time_s=6000)
     run = Run(processes, tmp_path, sc)
     gcs = run.gcs
-    assert gcs.pump(60.0, lambda: "reached waypoint 2" in run.ap.output())
+    assert gcs.pump(60.0, lambda: "reached waypoint 3" in run.ap.output())
     reference = mission_key(mission_items(sc))
     params_before = gcs.param_list()
     wrong = []
@@ -1104,10 +1104,13 @@ def test_autopilot_sigkill_mid_mission_resumes_same_item(processes, tmp_path):
     gcs.connect()
     uploaded = mission_items(RECT)
     gcs.client().upload(uploaded)
+    # A watchdog-style restart resumes only with BOOT_RESUME (ArduPilot boots disarmed).
+    gcs.param_set("BOOT_RESUME", 1.0)
+    gcs.client().command_long(400, 1, 21196)      # forced: the SITL (the sensors) starts next
     gcs.client().start()
     sitl = processes("sitl", sitl_argv(RECT, vport, "--lockstep", "--stats",
                                        tmp_path / "sitl.json"))
-    assert gcs.pump(60.0, lambda: "reached waypoint 3" in ap.output())
+    assert gcs.pump(60.0, lambda: "reached waypoint 4" in ap.output())
     gcs.pump(0.3)                                  # mid-leg
     ap.proc.send_signal(signal.SIGKILL)
     ap.proc.wait(5.0)
@@ -1116,9 +1119,9 @@ def test_autopilot_sigkill_mid_mission_resumes_same_item(processes, tmp_path):
     current_at_kill = MissionStore(os.path.join(state, "mission.json")).current
     gcs.pump(1.5)                                  # the SITL waits (or misses frames)
     ap2 = processes("autopilot2", argv)
-    assert gcs.pump(30.0, lambda: "restored mode" in ap2.output())
+    assert gcs.pump(30.0, lambda: "resumed AUTO" in ap2.output())
     downtime = time.monotonic() - t_kill
-    restored = lines_with(ap2.output(), "restored mode")[0]
+    restored = lines_with(ap2.output(), "resumed AUTO")[0]
     downloaded = gcs.client().download()
     complete = gcs.pump(90.0, lambda: "mission complete" in ap2.output() or not sitl.alive())
     mode_after = gcs.mode()
@@ -1132,11 +1135,11 @@ def test_autopilot_sigkill_mid_mission_resumes_same_item(processes, tmp_path):
           f"{mission_key(downloaded) == mission_key(uploaded)}; reached after the restart "
           f"{after}; complete {complete}; SITL missed {st['missed_frames']} frames, paused: "
           f"{'pausing' in sitl.output()}")
-    assert before == [2, 3] and current_at_kill == 4
-    assert f"restored mode AUTO, armed, mission item {current_at_kill}" in restored
-    assert mission_key(downloaded) == mission_key(uploaded)
+    assert before == [3, 4] and current_at_kill == 5
+    assert f"resumed AUTO at mission item {current_at_kill}" in restored
+    assert mission_key(downloaded)[1:] == mission_key(uploaded)[1:]      # item 0: home
     assert complete and "mission complete" in ap2.output()
-    assert after == [4, 5]
+    assert after == [5, 6]
     assert mode_after == (HOLD, True)             # the completed mission ends in HOLD
     assert st["missed_frames"] <= 3               # frames that timed out before it was lost
 
@@ -1150,7 +1153,7 @@ def test_sitl_restart_mid_mission_autopilot_fails_safe_and_recovers(processes, t
     safe, restarts its navigation on the new time base and completes the mission."""
     run = Run(processes, tmp_path, RECT)
     gcs = run.gcs
-    assert gcs.pump(60.0, lambda: "reached waypoint 2" in run.ap.output())
+    assert gcs.pump(60.0, lambda: "reached waypoint 3" in run.ap.output())
     run.sitl.kill()
     t_kill = time.monotonic()
     assert gcs.wait_text("vehicle link lost", 15.0, since=t_kill)
@@ -1187,7 +1190,7 @@ def test_sitl_restart_mid_mission_autopilot_fails_safe_and_recovers(processes, t
     assert motor_bad >= 1
     assert any("vehicle link back" in t for t in texts)
     assert complete
-    assert reached_sequence(out) == [2, 3, 4, 5]
+    assert reached_sequence(out) == [3, 4, 5, 6]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1215,7 +1218,7 @@ def test_gcs_loss_continues_the_mission_and_reconnects_seamlessly(processes, tmp
         gcs.connect()
         observer.connect()
         processes("sitl", sitl_argv(sc, vport, "--lockstep"))
-        assert gcs.pump(60.0, lambda: "reached waypoint 2" in ap.output())
+        assert gcs.pump(60.0, lambda: "reached waypoint 3" in ap.output())
         relay.set_impairment(a_to_b=cut, b_to_a=cut)
         t_cut = time.monotonic()
         t_last_heartbeat = gcs.last_heartbeat_sent
@@ -1292,6 +1295,7 @@ def test_signing_1000_unsigned_or_wrongly_signed_change_nothing(processes, tmp_p
     assert gcs.conn.mav.signing.goodsig_count > 0                 # the autopilot signs
     rect = mission_items(RECT)
     gcs.client().upload(rect)
+    gcs.client().command_long(400, 1, 21196)      # forced: no vehicle, no sensors here
     gcs.client().start()
     before = (gcs.mode(), mission_key(gcs.client().download()), gcs.param_list())
     attackers = [GroundStation(gport, ids=(250, 190), heartbeats=False),

@@ -50,7 +50,7 @@ def test_lockstep_rectangle_start_and_frames(processes, tmp_path):
     text = ap.stop()
     del text
     aplog = ap.output()
-    assert "reached waypoint 2" in aplog, aplog
+    assert "reached waypoint 3" in aplog, aplog        # W2: item 3 (item 0 is home)
 
 
 def test_realtime_loop_rate_and_jitter(processes, tmp_path):
@@ -208,13 +208,16 @@ def test_rectangle_completes_in_lockstep_over_udp(rectangle_both_paths):
 
 
 def test_lockstep_matches_in_process(rectangle_both_paths):
-    """Same seed, same records and quantisation: arrival times within 1 s, every leg's
+    """Same seed, same records and quantisation: arrival times within 1 s (0.3 % on long legs), every leg's
     cross-track RMS within 5 %."""
     udp, ip = rectangle_both_paths
     print("arrival times (udp, in-process):", udp["waypoint_times_s"], ip["waypoint_times_s"])
     assert udp["waypoints_reached"] == ip["waypoints_reached"]
     for a, b in zip(udp["waypoint_times_s"], ip["waypoint_times_s"]):
-        assert abs(a - b) <= 1.0
+        # 1 s, or 0.3 % of the time: the last leg beats 650 s with 14 tacks, and since the
+        # corridor narrows to the lay line at its end (docs/guidance.md#finish-on-the-point) a
+        # last tack one period earlier or later moves the arrival by up to 2 s.
+        assert abs(a - b) <= max(1.0, 0.003 * b)
     assert len(udp["legs"]) == len(ip["legs"])
     for la, lb in zip(udp["legs"], ip["legs"]):
         print(f"leg {la['from']}: xte rms {la['xte_rms_m']:.4f} vs {lb['xte_rms_m']:.4f} m")

@@ -38,6 +38,9 @@ from tools.scenario import ScenarioError, load_scenario
 #: The controllers that are ArduPilot Rover's SITL (tools/ardupilot.py): tuned, and stock.
 from tools.ardupilot import CONTROLLERS as ARDUPILOT_CONTROLLERS  # noqa: E402
 
+#: COMPONENT_ARM_DISARM param2 that skips the pre-arm checks (common.xml, ArduPilot).
+ARM_FORCE = 21196.0
+
 #: Columns of the time-series CSV, one row per control period.
 COLUMNS = ("t", "north", "east", "heel", "heading", "surge", "sway", "roll_rate", "yaw_rate",
            "rudder_cmd", "rudder", "sheet_cmd", "sheet", "sail_angle_cmd", "sail_angle",
@@ -427,6 +430,11 @@ def run_processes(scenario, controller=None, seed=None, json_path=None, clock="l
             raise RuntimeError("the autopilot sent no heartbeat within 30 s:\n" + ap.output())
         client = MissionClient(conn, conn.target_system, 1)
         client.upload(loaded.items)
+        # Force-armed (param2 21196) before the SITL starts, so that the run starts at the
+        # scenario's t = 0 as the in-process run does; MISSION_START alone would be refused
+        # until the boat's sensors pass the pre-arm checks (docs/ground-station.md#arming),
+        # which the ground-station tests exercise.
+        client.command_long(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, ARM_FORCE)
         client.start()
         mode = {"lockstep": ["--lockstep"], "speedup": ["--speedup", speedup],
                 "realtime": []}[clock]
