@@ -323,13 +323,13 @@ class AutopilotProcess(VehicleAdapter):
 
     def _load_mission(self, initial=False):
         items = self.mission_store.items
+        if not initial:
+            self.say(f"mission loaded: {len(items)} items")
         if self.home is None:
-            self.core.set_plan([], None)
+            self.core.set_plan([], None)       # sailed from the first fix (home) on
             return
         # Item 0 is home, never a navigation target (ArduPilot's convention).
         self.core.set_plan(plan_from_items(items[1:], *self.home), self.mission_store.current)
-        if not initial:
-            self.say(f"mission loaded: {len(items)} items")
 
     def _set_home(self, lat, lon):
         self.home = (lat, lon)

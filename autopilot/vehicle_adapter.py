@@ -87,7 +87,7 @@ class VehicleAdapter:
         elif self.vehicle_lost is not None:
             link = "lost"
         mission = None
-        if for_mission and self.core.runner.empty:
+        if for_mission and self._nothing_to_sail():
             mission = "no waypoints to sail (item 0 is home)"
         return prearm_failures(
             fix=self.last_fix, nav=self.core.last_nav,
@@ -126,7 +126,7 @@ class VehicleAdapter:
         return MAV_RESULT_ACCEPTED
 
     def request_mode(self, mode):
-        if (mode == Mode.AUTO and self.core.armed and self.core.runner.empty):
+        if mode == Mode.AUTO and self.core.armed and self._nothing_to_sail():
             self.say("Mode AUTO refused: no waypoints to sail", MAV_SEVERITY_WARNING)
             return MAV_RESULT_FAILED
         if not self.core.set_mode(mode):
@@ -151,8 +151,13 @@ class VehicleAdapter:
         self._arm_now(forced=force)
         return MAV_RESULT_ACCEPTED
 
+    def _nothing_to_sail(self):
+        """No waypoint after home (item 0) in the stored mission."""
+        return len(self.mission_store.items) <= 1 or (self.home is not None
+                                                      and self.core.runner.empty)
+
     def start_mission(self, first=0, last=0):
-        if self.core.runner.empty:
+        if self._nothing_to_sail():
             self.say("Mission: no waypoints to sail (item 0 is home)", MAV_SEVERITY_WARNING)
             return MAV_RESULT_DENIED  # no mission
         if not self.core.armed:
@@ -185,7 +190,7 @@ class VehicleAdapter:
         """(MISSION_STATE, mission mode) for MISSION_CURRENT."""
         auto = self.core.mode == Mode.AUTO
         mode = _MISSION_MODE_IN if auto else _MISSION_MODE_SUSPENDED
-        if self.core.runner.empty:
+        if self._nothing_to_sail():
             return MISSION_STATE_NO_MISSION, mode
         if self.core.mission_complete:
             return MISSION_STATE_COMPLETE, mode

@@ -39,7 +39,7 @@ def udp_port():
 #: worker (``--dist loadgroup`` in the Makefile), so a real-time test never runs beside a
 #: campaign: beside one, GPS-outage and GCS-loss tests missed their timing windows.
 _ONE_WORKER_MODULES = ("test_envelope", "test_claims", "test_campaign", "test_faults", "test_hil",
-                       "test_real_clients", "test_ardupilot_json")
+                       "test_real_clients", "test_real_clients_arming", "test_ardupilot_json")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -376,3 +376,18 @@ def test_empty_file_is_refused_unless_allowed(tmp_path):
     status, out, err = run_tool("upload", str(source), "--connect", "udpout:127.0.0.1:9", *FAST)
     assert status == 2 and "no mission items after home" in err and "--allow-empty" in err
     assert len(tool.load_mission_file(source, allow_empty=True).items) == 1
+
+
+@pytest.mark.parametrize("url, needle", [("udpin:0.0.0.0:abc", "port 'abc' is not a number"),
+                                         ("udp:localhost:99999", "outside 0-65535"),
+                                         ("tcp:x", "expected tcp:HOST:PORT")])
+def test_watch_and_mission_name_a_bad_url(url, needle):
+    # Issue 13, point 6: a bad URL is named with what is wrong, not a bare int() error.
+    from tools import watch
+
+    out, err = io.StringIO(), io.StringIO()
+    assert watch.main(["--connect", url, "--once", "--timeout", "0.5"], out=out, err=err) == 2
+    assert f"cannot open {url}" in err.getvalue() and needle in err.getvalue()
+    assert "invalid literal" not in err.getvalue()
+    status, _, tool_err = run_tool("clear", "--connect", url)
+    assert status == 1 and needle in tool_err

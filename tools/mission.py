@@ -51,6 +51,7 @@ from typing import Optional
 
 os.environ["MAVLINK20"] = "1"  # MAVLink 2 (mission_type) before pymavlink.mavutil is imported
 from pymavlink import mavutil  # noqa: E402
+from mavlink_bridge.link_urls import parse_link_url  # noqa: E402
 
 from mavlink_bridge.mission import (  # noqa: E402
     GLOBAL_FRAMES, INT32_MAX, INT32_MIN, MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL,
@@ -367,8 +368,9 @@ def main(argv=None, out=None, err=None) -> int:
             print(f"note: {note}", file=out)
 
     try:
+        parse_link_url(args.connect)        # a clear message for a bad URL
         conn = open_link(args.connect, source_system=args.source_system)
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, OverflowError) as exc:
         print(f"error: cannot open {args.connect}: {exc}", file=err)
         return EXIT_VEHICLE
     try:

@@ -41,6 +41,7 @@ from typing import Optional
 
 os.environ["MAVLINK20"] = "1"  # MAVLink 2 before pymavlink.mavutil is imported
 from pymavlink import mavutil  # noqa: E402
+from mavlink_bridge.link_urls import parse_link_url  # noqa: E402
 
 from mavlink_bridge import gcs_encoding  # noqa: E402
 from mavlink_bridge.gcs_common import GroundStationConfig  # noqa: E402
@@ -307,9 +308,10 @@ def main(argv=None, out=None, err=None) -> int:
         print("watch: error: --source-system must be 1-255", file=err)
         return 2
     try:
+        parse_link_url(args.connect)        # a clear message for a bad URL (issue 13, point 6)
         conn = mavutil.mavlink_connection(args.connect, source_system=args.source_system,
                                           source_component=GCS_COMPONENT_ID)
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, OverflowError) as exc:
         print(f"watch: error: cannot open {args.connect}: {exc}", file=err)
         return 2
     snapshot = Snapshot(system_id=args.system, rudder_limit_deg=args.rudder_limit_deg,
