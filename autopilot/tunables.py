@@ -57,9 +57,10 @@ CORE_PARAMETERS = (
     ("BOOT_RESUME", 0.0, 0.0, 1.0, "",
      "1: after a restart, resume the mission armed in the mode the autopilot was armed in (AUTO, "
      "RTL, LOITER), once the pre-arm checks pass; 0: boot disarmed in HOLD (ArduPilot)", False),
-    ("BOOT_RESUME_DIST", 500.0, 0.0, 100000.0, "m",
+    ("BOOT_RESUME_DIST", 5000.0, 0.0, 100000.0, "m",
      "a resume (BOOT_RESUME, --auto) is refused when the first fix is further than this from "
-     "the stored home: the boat is at another launch site", False),
+     "the stored home: the boat is at another launch site (a restart mid-mission is within the "
+     "mission's reach of home; raise it for longer missions)", False),
 )
 
 

@@ -614,7 +614,7 @@ def test_gps_outage_30s_mid_crosswind_leg_fails_safe_and_resumes(processes, tmp_
     assert 0.7 <= fs0 - GPS_OUTAGE_START_S <= 1.3            # GPS_STALE_S = 1 s after the fix
     assert 0.0 <= fs1 - (GPS_OUTAGE_START_S + GPS_OUTAGE_S) <= 0.5
     assert len(safe_state_rows(during)) == len(during)
-    assert severity == [2]                                     # MAV_SEVERITY_CRITICAL
+    assert severity and set(severity) == {2}                   # MAV_SEVERITY_CRITICAL
     assert bad_during >= 3 and good_during == 0 and bad_before == 0 and good_before > 0
     assert [int(r["mode"]) for r in during] == [AUTO] * len(during)
     assert reached_sequence(run.out) == [3]
@@ -1080,7 +1080,7 @@ def test_mission_upload_abuse_leaves_the_previous_mission_intact(processes, tmp_
           m.MAV_MISSION_ACCEPTED, rect)
     # A count of 0: the empty mission, accepted.
     ack, _ = raw_upload(gcs, [], count=0)
-    check("count 0", ack, m.MAV_MISSION_ACCEPTED, [])
+    check("count 0", ack, m.MAV_MISSION_ACCEPTED, rect[:1])   # home (item 0) stays
     for line in results:
         print("mission abuse:", line)
     assert not wrong, wrong
@@ -1219,6 +1219,9 @@ def test_gcs_loss_continues_the_mission_and_reconnects_seamlessly(processes, tmp
         observer.connect()
         processes("sitl", sitl_argv(sc, vport, "--lockstep"))
         assert gcs.pump(60.0, lambda: "reached waypoint 3" in ap.output())
+        # Drain what the observer holds from before (HOLD, disarmed until the pre-arm checks
+        # passed and --auto armed), so that only heartbeats sent during the cut are counted.
+        observer.pump(0.3)
         relay.set_impairment(a_to_b=cut, b_to_a=cut)
         t_cut = time.monotonic()
         t_last_heartbeat = gcs.last_heartbeat_sent

@@ -310,8 +310,11 @@ def test_mavproxy_session_loads_sets_and_sails(processes, consoles, tmp_path):
         mp.expect(rf"Saved 7 waypoints to {re.escape(str(saved))}", 10, mark)
         downloaded = _read_waypoints_rows(saved)
         assert len(downloaded) == len(original) == 7
+        # The current flag: item 1, the first after home (ArduPilot's), where the file has 0.
+        assert [row[1] for row in downloaded] == [0, 1, 0, 0, 0, 0, 0]
         for want, got in zip(original, downloaded):
-            assert got[:8] == want[:8] and got[10:] == want[10:], (want, got)
+            assert (got[0], *got[2:8]) == (want[0], *want[2:8]) and got[10:] == want[10:], \
+                (want, got)
             assert abs(got[8] - want[8]) <= SAVED_TOLERANCE_DEG, (want, got)
             assert abs(got[9] - want[9]) <= SAVED_TOLERANCE_DEG, (want, got)
 
@@ -539,12 +542,16 @@ def test_mavsdk_mission_raw_upload_progress_telemetry(processes, tmp_path):
             [ours.param1, ours.param2, ours.param3, ours.param4]
 
     # Download equals the upload, field by field, except the current flag (the vehicle's
-    # current item is 0 after an upload; uploads ignore the flag).
+    # current item is 1 after an upload, the first after home; uploads ignore the flag) and
+    # item 0, which the vehicle replaces with its home (frame GLOBAL, as ArduPilot's).
     assert len(r["downloaded"]) == len(imported)
-    for up, down in zip(imported, r["downloaded"]):
+    for up, down in zip(imported[1:], r["downloaded"][1:]):
         assert {k: v for k, v in up.items() if k != "current"} == \
             {k: v for k, v in down.items() if k != "current"}
-    assert [d["current"] for d in r["downloaded"]] == [1] + [0] * len(items)
+    home_item = r["downloaded"][0]
+    assert (home_item["command"], home_item["frame"], home_item["x"], home_item["y"]) == \
+        (16, 0, round(HOME_LAT_DEG * 1e7), round(HOME_LON_DEG * 1e7))
+    assert [d["current"] for d in r["downloaded"]] == [0, 1] + [0] * (len(items) - 1)
 
     # Parameters are REAL32: float calls work, int calls are refused by MAVSDK as WRONG_TYPE.
     assert (r["param_before"], r["param_after"]) == (PARAM_DEFAULT, PARAM_NEW)
@@ -556,7 +563,7 @@ def test_mavsdk_mission_raw_upload_progress_telemetry(processes, tmp_path):
     assert r["final_progress"] == [total, total]
     currents = [c for _, c, t in r["progress"] if t == total]
     assert currents == sorted(currents) and currents[-1] == total
-    assert {len(imported) - 2, len(imported) - 1} <= set(currents)   # W2, W3 on the way
+    assert {total - 1, total} <= set(currents)        # W2, W3 (items 3, 4) on the way
     assert r["final_mode"] == "HOLD"
     assert "mission complete" in ap.output()
 
