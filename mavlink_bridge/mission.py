@@ -2,9 +2,9 @@
 
 A mission is a list of :class:`MissionItem`, one per MAVLink mission item, kept as close to the
 ``MISSION_ITEM_INT`` message as possible (so an upload followed by a download returns exactly
-what was sent). Sequence 0 is the first mission item, as the common mission protocol defines;
-the home position is not part of the mission (ArduPilot's habit of sending home as item 0 is a
-file-format convention handled by ``tools/``, see ``docs/ground-station.md``).
+what was sent). By default sequence 0 is the first mission item, as the common mission protocol
+defines; with ``MissionStore(home_item=True)`` (the autopilot's) item 0 is home, ArduPilot's
+convention (``docs/ground-station.md``).
 
 What a sailboat does with the supported items (the autopilot's guidance reads them):
 
