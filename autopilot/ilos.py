@@ -212,7 +212,11 @@ class CompositeILOS(GuidanceBase):
         leg = path.leg
         to_go = leg.length - leg.along(nav.north, nav.east)
         crossing = (half_minus - off_axis) if zeta == 1 else (half_plus + off_axis)
-        if not 0.0 < crossing < 0.5 * math.pi:
+        # Only over the finish, the last d_c / tan(board half angle) of the leg: on a leg skewed
+        # to the cone edge the near board crosses the path at a few degrees and its lay line
+        # would narrow the corridor hundreds of metres out (a tack every board on the way).
+        if (not 0.0 < crossing < 0.5 * math.pi
+                or to_go * math.tan(min(half_plus, half_minus)) >= distance):
             return distance
         floor = FINISH_FLOOR_FRACTION * path.target_radius
         return min(distance, max(floor, to_go * math.tan(crossing)))
