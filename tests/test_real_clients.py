@@ -374,7 +374,9 @@ def _short_plan(path):
     from tools.plan import plan_document, write_plan
     from mavlink_bridge.mission import HomePosition
 
-    items = list(load_mission_file(RECT_WAYPOINTS).items[:3])      # speed, W1, W2
+    # Item 0 of the file is home (ArduPilot's convention): the plan holds the items after it.
+    items = [dataclasses.replace(it, seq=i)
+             for i, it in enumerate(load_mission_file(RECT_WAYPOINTS).items[1:4])]  # speed, W1, W2
     lat, lon = ned_to_geodetic(300.0, 600.0, HOME_LAT_DEG, HOME_LON_DEG)
     items.append(dataclasses.replace(items[2], seq=3, x=round(lat * 1e7), y=round(lon * 1e7)))
     write_plan(path, plan_document(items, home=HomePosition.from_degrees(HOME_LAT_DEG,
