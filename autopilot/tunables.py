@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import sys
 
+from autopilot.arming import ArmingConfig
 from autopilot.baseline import BaselineControllerParams
 from autopilot.controller import PaperControllerParams
 from autopilot.core import CoreConfig
@@ -28,6 +29,7 @@ SECTIONS = (
     ("baseline", "baseline controller", BaselineControllerParams),
     ("core", "autopilot", CoreConfig),
     ("navigation", "autopilot", NavigationConfig),
+    ("arming", "autopilot", ArmingConfig),
 )
 
 
