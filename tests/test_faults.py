@@ -1226,6 +1226,9 @@ def test_gcs_loss_continues_the_mission_and_reconnects_seamlessly(processes, tmp
         t_cut = time.monotonic()
         t_last_heartbeat = gcs.last_heartbeat_sent
         observer.pump(GCS_OUTAGE_S)
+        # In lockstep the boat sails as fast as the CPU lets it: on a loaded machine 8 s may not
+        # reach the next waypoint, so the cut lasts until one is reached (at most 40 s more).
+        observer.pump(40.0, lambda: observer.of("MISSION_ITEM_REACHED", t_cut))
         reached_during = [m.seq for m in observer.of("MISSION_ITEM_REACHED", t_cut)]
         modes_during = {(hb.custom_mode, bool(hb.base_mode & ARMED_FLAG))
                         for hb in observer.of("HEARTBEAT", t_cut)}

@@ -572,12 +572,14 @@ def test_mavsdk_mission_raw_upload_progress_telemetry(processes, tmp_path):
     # Telemetry: the boat sailed the first leg east (heading near 90 deg for a while) and
     # finished within the acceptance radius (20 m) of W3, with slack for the 50 ms poll (1 s
     # of the boat's time at 20x, about 4 m) and the telemetry's latency.
+    # The closest sampled approach, not the position polled at the finish: on a loaded machine
+    # the poll lags by a second or more of wall time, 20 s of the boat's.
     w3_north, w3_east = 300.0, 600.0
-    north, east = geodetic_to_ned(r["at_finish"][0], r["at_finish"][1], HOME_LAT_DEG,
-                                  HOME_LON_DEG)
-    assert math.hypot(north - w3_north, east - w3_east) < 35.0, (north, east)
     positions = [(s[1], s[2], s[3]) for s in r["samples"] if math.isfinite(s[1])]
     assert len(positions) >= 10
+    track = [geodetic_to_ned(lat, lon, HOME_LAT_DEG, HOME_LON_DEG) for lat, lon, _ in positions]
+    closest = min(math.hypot(n - w3_north, e - w3_east) for n, e in track)
+    assert closest < 35.0, closest
     # On the leg: within 15 m of its line (a sample 28 m off, 115 m along, was the boat still
     # turning onto it at 137 deg).
     east_leg = [h for lat, lon, h in positions
