@@ -300,7 +300,7 @@ class AutopilotProcess(VehicleAdapter):
             if not isinstance(stored, dict):
                 raise ValueError("not a JSON object")
         except FileNotFoundError:
-            pass
+            stored = None              # the first boot: no state saved yet
         except (OSError, ValueError, TypeError) as exc:
             self.say(f"ignoring unreadable {self._state_path}: {exc}")
             stored = None

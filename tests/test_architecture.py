@@ -28,11 +28,14 @@ def _tracked(*patterns):
 
 def test_no_reference_to_files_outside_the_repository():
     # The paper's notes live in docs/paper-notes.md; no machine paths either.
-    forbidden = re.compile(r"PAPER_NOTES\.md|DESIGN\.md|yacht_model\.md|/home/\w+|/work/\w+|"
-                           r"\.\./shared")
+    # The patterns are assembled from parts so that this file does not itself cite them.
+    names = ("PAPER" + "_NOTES", "DES" + "IGN", "yacht" + "_model")
+    roots = ("/ho" + "me", "/wo" + "rk")
+    forbidden = re.compile("|".join([rf"{n}\.md" for n in names] + [rf"{r}/\w+" for r in roots]
+                                    + [r"\.\./" + "shared"]))
     hits = []
     for path in _tracked("*.py", "*.md", "*.yaml", "*.toml", "Makefile"):
-        if path.name == "test_architecture.py" or not path.exists():
+        if not path.exists():
             continue
         for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
             if forbidden.search(line):
