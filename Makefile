@@ -16,6 +16,9 @@ $(STAMP): pyproject.toml Makefile
 	# vision libraries a console session does not need, so it is installed without them (its
 	# runtime needs, pymavlink and pyserial, are project dependencies).
 	$(PY) -m pip install --quiet --no-deps MAVProxy==1.8.75
+	# The generated dialect's bytecode, as a regular installation writes it: compiling its 2 MB
+	# of source at every start costs a process about 80 MB (docs/performance.md#footprint).
+	$(PY) -m compileall -q mavlink_bridge/dialect
 	@touch $(STAMP)
 
 venv: $(STAMP)

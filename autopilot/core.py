@@ -15,6 +15,12 @@ Modes (ArduPilot Rover numbering, ``autopilot.modes.Mode``) and what the core do
   home on arrival.
 - LOITER: stay within ``loiter_radius_m`` of the loiter point: inside half the radius the boat holds
   (sail eased, never pointing into the wind), beyond the radius it sails back to the point.
+- GUIDED: sail to the point given by the ground station (:meth:`AutopilotCore.set_guided_target`)
+  as RTL sails home, then loiter about it (a sailboat cannot stop; ArduPilot's sailboat loiters).
+  Entered without a point, it loiters where the boat is.
+- At the end of the mission: ``MIS_DONE_BEHAVE`` (ArduPilot Rover's values: 0 HOLD, 1 LOITER at
+  the last point, 2 ACRO, which a sailboat does not have, holds, 3 MANUAL; 4 RTL, this
+  autopilot's addition).
 
 Failsafe: when the navigation state is not valid (a sensor stale or never seen) in AUTO, RTL or
 LOITER, the core commands the safe state (rudder centred, sheet eased) and reports the reason; the
@@ -40,6 +46,7 @@ from autopilot.ilos import CompositeILOS
 from autopilot.mission_plan import WAYPOINT, MissionRunner, PlanItem
 from autopilot.modes import Mode
 from autopilot.navigation import NavigationEstimator
+from autopilot.point_modes import FORWARDED_EVENTS, PointModes
 from autopilot.tunable import tunable
 from autopilot.types import (MISSION_COMPLETE, ControlOutput, CoreStatus, Event, EventKind,
                              GuidanceOutput, NavState)
@@ -61,10 +68,12 @@ def _going_astern(nav) -> bool:
     sog, cog = nav.sog, nav.cog
     return (math.isfinite(sog) and math.isfinite(cog) and sog > _ASTERN_SPEED
             and math.cos(cog - nav.heading) < -0.5)
-#: Guidance events the core passes on as they are (the process says each by STATUSTEXT).
-_FORWARDED_EVENTS = frozenset({EventKind.TACK, EventKind.GYBE, EventKind.IRONS,
-                               EventKind.IRONS_RECOVERED, EventKind.TACK_FAILED})
-_GUIDED_MODES = (Mode.AUTO, Mode.RTL, Mode.LOITER)
+_FORWARDED_EVENTS = FORWARDED_EVENTS
+_GUIDED_MODES = (Mode.AUTO, Mode.RTL, Mode.LOITER, Mode.GUIDED)
+_MODES = (Mode.MANUAL, Mode.HOLD, Mode.AUTO, Mode.LOITER, Mode.RTL, Mode.GUIDED)
+#: MIS_DONE_BEHAVE values (ArduPilot Rover's ``ModeAuto::DoneBehaviour``, and RTL added) -> the
+#: mode entered when the mission is complete; ACRO (2) is not a sailboat mode: HOLD.
+MISSION_DONE_MODES = {0: Mode.HOLD, 1: Mode.LOITER, 2: Mode.HOLD, 3: Mode.MANUAL, 4: Mode.RTL}
 
 
 @dataclass
@@ -115,9 +124,13 @@ class CoreConfig:
         60.0, "s", 0.0, 600.0, name="FS_WIND_HOLD",
         doc="anemometer fallback: sail on the last true-wind estimate while it is at most this "
             "old, then fail safe; 0: fail safe as soon as the apparent wind is stale")
+    mission_done_behave: int = tunable(
+        0, "-", 0, 4, name="MIS_DONE_BEHAVE",
+        doc="after the last mission item: 0 HOLD, 1 LOITER at the last point, 2 ACRO (no "
+            "sailboat ACRO: HOLD), 3 MANUAL, as ArduPilot Rover; 4 RTL (this autopilot's)")
 
 
-class AutopilotCore:
+class AutopilotCore(PointModes):
     """Navigation, mode logic, guidance and control, stepped on measurement time stamps.
 
     Parameters
@@ -151,6 +164,11 @@ class AutopilotCore:
         self.loiter_point = (0.0, 0.0)
         self._loiter_holding = True
         self._guidance_target = None          # what the guidance path currently is for
+        self._loiter_radius = None            # of the current loiter, m (None: loiter_radius_m)
+        self._guided_target = None            # GUIDED: the point sailed to (north, east), m
+        self._guided_arrived = True
+        self._next_start = None               # where the next mission path starts (hold, jump)
+        self._jumped_at = None                # the step time of the last DO_JUMP
         self._hold_until = None
         self._manual = (0.0, 0.0, -math.inf)  # rudder_norm, sheet_norm, time
         self._speed_override = None           # DO_CHANGE_SPEED command, m/s
@@ -262,6 +280,8 @@ class AutopilotCore:
         if current_seq is not None:
             self.runner.current_seq = int(current_seq)
         self.segment = None
+        self._hold_until = None
+        self._next_start = None
         self._guidance_target = None
         self._mission_complete = False
 
@@ -292,6 +312,8 @@ class AutopilotCore:
         self.segment = None
         self._guidance_target = None
         self._mission_complete = False
+        self._hold_until = None
+        self._next_start = None
 
     def set_mode(self, mode) -> bool:
         """Switch mode; False if the mode is not one this autopilot sails."""
@@ -299,12 +321,16 @@ class AutopilotCore:
             mode = Mode(int(mode))
         except ValueError:
             return False
-        if mode not in (Mode.MANUAL, Mode.HOLD, Mode.AUTO, Mode.LOITER, Mode.RTL):
+        if mode not in _MODES:
             return False
+        nav = self._last_nav
+        here = (nav.north, nav.east) if nav is not None else (0.0, 0.0)
         if mode == Mode.LOITER and self._mode != Mode.LOITER:
-            nav = self._last_nav
-            self.loiter_point = (nav.north, nav.east) if nav is not None else (0.0, 0.0)
-            self._loiter_holding = True
+            self._begin_loiter(here)
+        if mode == Mode.GUIDED and self._mode != Mode.GUIDED:
+            # ArduPilot's GUIDED without a destination stops where it is: here, loiter.
+            self._guided_target, self._guided_arrived = here, True
+            self._begin_loiter(here)
         if mode == Mode.RTL and self._mode != Mode.RTL:
             self._guidance_target = None
         if mode == Mode.AUTO and self._mode != Mode.AUTO:
@@ -313,6 +339,10 @@ class AutopilotCore:
             self._mission_complete = False
         self._mode = mode
         return True
+
+    def reset_jumps(self) -> None:
+        """Forget the DO_JUMPs taken (the mission is started again)."""
+        self.runner.reset_jumps()
 
     def set_speed(self, speed_mps=None):
         """Override the set speed u_d* now (``DO_CHANGE_SPEED`` as a command); None: back to the
@@ -361,9 +391,12 @@ class AutopilotCore:
     def _auto(self, nav, dt, t):
         if self._hold_until is not None:
             if t < self._hold_until:
-                return self._safe("hold")
+                # A sailboat cannot stop: it loiters about the point (ArduPilot's sailboat).
+                return self._loiter(nav, dt, t)
             self._hold_until = None
             nxt = self.runner.next_seq_after(self.segment.end_seq) if self.segment else None
+            if self.segment is not None:
+                self._next_start = self.segment.loiter_point
             self.segment = None
             if nxt is None:
                 self._complete()
@@ -372,7 +405,9 @@ class AutopilotCore:
         if self.segment is None:
             if self.runner.empty:
                 return self._safe("no mission")
-            self.segment = self.runner.segment_from(self.runner.current_seq, (nav.north, nav.east))
+            self.segment = self.runner.segment_from(self.runner.current_seq, (nav.north, nav.east),
+                                                    self._next_start)
+            self._next_start = None
             self._guidance_target = None
             if self.segment is None:
                 self._complete()
@@ -411,16 +446,26 @@ class AutopilotCore:
     def _end_segment(self, seg, nav, dt, t):
         if seg.end == "hold":
             self._hold_until = t + seg.hold_s
+            self._begin_loiter(seg.loiter_point, True, seg.loiter_radius)
             self._events.append(Event(EventKind.HOLD, hold_s=seg.hold_s))
-            return self._safe("hold")
+            return self._loiter(nav, dt, t)
+        if seg.end == "jump":
+            # The jump is taken (or passed) as the next segment is cut; it starts at the last
+            # waypoint of this one.
+            self.runner.current_seq = seg.end_seq
+            self._next_start = (seg.waypoints[-1][0], seg.waypoints[-1][1])
+            self.segment = None
+            if self._jumped_at == t:
+                return self._safe("jump")     # one jump per step (a loop of zero length)
+            self._jumped_at = t
+            return self._auto(nav, dt, t)
         if seg.end == "rtl":
             self.set_mode(Mode.RTL)
             self._events.append(Event(EventKind.RTL))
             return self._rtl(nav, dt, t)
         if seg.end == "loiter":
             self._mode = Mode.LOITER
-            self.loiter_point = seg.loiter_point
-            self._loiter_holding = False
+            self._begin_loiter(seg.loiter_point, False)
             self._loiter_start = (nav.north, nav.east)
             self._events.append(Event(EventKind.LOITER))
             return self._loiter(nav, dt, t)
@@ -431,48 +476,18 @@ class AutopilotCore:
         if not self._mission_complete:
             self._mission_complete = True
             self._events.append(MISSION_COMPLETE)
-        self._mode = Mode.HOLD
-
-    def _rtl(self, nav, dt, t):
-        if math.hypot(nav.north, nav.east) < self.config.loiter_radius_m:
+        done = MISSION_DONE_MODES.get(int(self.config.mission_done_behave), Mode.HOLD)
+        if done == Mode.LOITER:
+            seg = self.segment
+            nav = self._last_nav
+            point = seg.loiter_point if seg is not None and seg.waypoints else (
+                (nav.north, nav.east) if nav is not None else (0.0, 0.0))
             self._mode = Mode.LOITER
-            self.loiter_point = (0.0, 0.0)
-            self._loiter_holding = True
-            self._events.append(Event(EventKind.HOME_REACHED))
-            return self._safe("loiter")
-        if self._guidance_target is None or self._guidance_target[0] != "rtl":
-            self._rtl_start = (nav.north, nav.east)
-        r = self.config.loiter_radius_m
-        g = self._follow(("rtl", self._rtl_start), [self._rtl_start, (0.0, 0.0, r)],
-                         self.config.default_speed_mps, nav, dt)
-        for ev in g.events:
-            if ev.kind in _FORWARDED_EVENTS:
-                self._events.append(ev)
-        if g.mission_complete:
-            # Home passed outside the radius (docs/guidance.md#finish-on-the-point): a new leg
-            # from here, never the old leg's extension.
-            self._guidance_target = None
-        return self._control(nav, g, dt)
-
-    def _loiter(self, nav, dt, t):
-        pn, pe = self.loiter_point
-        dist = math.hypot(nav.north - pn, nav.east - pe)
-        r = self.config.loiter_radius_m
-        if self._loiter_holding and dist > r:
-            self._loiter_holding = False
-            self._loiter_start = (nav.north, nav.east)
-        elif not self._loiter_holding and dist < 0.5 * r:
-            self._loiter_holding = True
-        if self._loiter_holding:
-            return self._safe("loiter")
-        g = self._follow(("loiter", self._loiter_start, self.loiter_point),
-                         [self._loiter_start, (pn, pe, 0.5 * r)], self.config.default_speed_mps,
-                         nav, dt)
-        if g.mission_complete:
-            # The point passed outside half the radius (docs/guidance.md#finish-on-the-point):
-            # sail back to it on a new leg from here.
-            self._loiter_start = (nav.north, nav.east)
-        return self._control(nav, g, dt)
+            self._begin_loiter(point)
+        elif done == Mode.RTL:
+            self.set_mode(Mode.RTL)
+        else:
+            self._mode = done
 
     def step(self, time_s: float) -> CoreStatus:
         """Run one control period at time ``time_s`` (s); the record holds the actuator commands
@@ -519,6 +534,8 @@ class AutopilotCore:
             return self._auto(nav, dt, t)
         if self._mode == Mode.RTL:
             return self._rtl(nav, dt, t)
+        if self._mode == Mode.GUIDED:
+            return self._guided(nav, dt, t)
         return self._loiter(nav, dt, t)
 
     def _set_failsafe(self, reason):

@@ -3,7 +3,8 @@
 :class:`GroundStationServer` is the protocol machinery of
 :class:`mavlink_bridge.gcs_server.GroundStationProtocol` (routing, acknowledgements, stream
 scheduling, signing, STATUSTEXT) with the vehicle's side mixed in: what each command does
-(:mod:`autopilot.gcs_commands`) and what the telemetry says (:mod:`autopilot.gcs_telemetry`,
+(:mod:`autopilot.gcs_commands`, GUIDED's inputs :mod:`autopilot.gcs_guided`) and what the
+telemetry says (:mod:`autopilot.gcs_telemetry`,
 pure functions of the vehicle's state). It reads and commands the autopilot only through the
 ``vehicle`` object (:class:`autopilot.vehicle_state.Vehicle`). ``docs/ground-station.md`` is the
 description: identity, commands and their results, telemetry, manual input, ground-station loss,
@@ -16,6 +17,7 @@ import time
 from typing import Callable, Mapping, Optional, Sequence
 
 from autopilot.gcs_commands import ARM_FORCE_MAGIC, VehicleCommands, decode_set_mode
+from autopilot.gcs_guided import GuidedCommands
 from autopilot.gcs_telemetry import (
     DATA_STREAM_GROUPS, DEFAULT_RATES_HZ, MSG_ATTITUDE, MSG_GLOBAL_POSITION_INT,
     MSG_HEARTBEAT, MSG_HOME_POSITION, MSG_MISSION_CURRENT, MSG_NAV_CONTROLLER_OUTPUT,
@@ -47,7 +49,8 @@ __all__ = [
 ]
 
 
-class GroundStationServer(VehicleCommands, VehicleTelemetry, GroundStationProtocol):
+class GroundStationServer(VehicleCommands, GuidedCommands, VehicleTelemetry,
+                          GroundStationProtocol):
     """Serves ground stations on a set of links for the autopilot; the parameters, attributes
     and counters are :class:`mavlink_bridge.gcs_server.GroundStationProtocol`'s, with ``vehicle``
     an :class:`autopilot.vehicle_state.Vehicle`."""
@@ -61,6 +64,7 @@ class GroundStationServer(VehicleCommands, VehicleTelemetry, GroundStationProtoc
                          config=config, unix_clock=unix_clock,
                          logger=logger or logging.getLogger(__name__))
         self._init_commands()
+        self._init_guided()
         self._init_telemetry()
 
 

@@ -87,6 +87,10 @@ class VehicleCommands:
         else:
             self.statustext(MAV_SEVERITY_WARNING, f"Mission: cannot set current item {seq}")
 
+    def mission_current_changed(self) -> None:
+        """Broadcast MISSION_CURRENT now (the current item or the mission state changed)."""
+        self._send_all(self.mission_server.mission_current_message())
+
     def _vehicle_result(self, name: str, *args) -> int:
         """A vehicle request returning a MAV_RESULT; anything else counts as FAILED."""
         result = self._call_vehicle(name, *args)

@@ -34,6 +34,7 @@ MSG_VFR_HUD = mavlink.MAVLINK_MSG_ID_VFR_HUD
 MSG_WIND = mavlink.MAVLINK_MSG_ID_WIND
 MSG_WIND_COV = mavlink.MAVLINK_MSG_ID_WIND_COV
 MSG_HOME_POSITION = mavlink.MAVLINK_MSG_ID_HOME_POSITION
+MSG_GPS_RAW_INT = mavlink.MAVLINK_MSG_ID_GPS_RAW_INT
 
 DEFAULT_RATES_HZ = {
     MSG_GLOBAL_POSITION_INT: 4.0,
@@ -47,6 +48,7 @@ DEFAULT_RATES_HZ = {
     MSG_MISSION_CURRENT: 1.0,
     MSG_SYSTEM_TIME: 1.0,
     MSG_HOME_POSITION: 0.1,
+    MSG_GPS_RAW_INT: 1.0,
 }
 """Default stream rates per message id, Hz (0 = not streamed unless asked)."""
 
@@ -56,12 +58,14 @@ STREAM_NAMES = {
     MSG_WIND_COV: "WIND_COV", MSG_SERVO_OUTPUT_RAW: "SERVO_OUTPUT_RAW",
     MSG_NAV_CONTROLLER_OUTPUT: "NAV_CONTROLLER_OUTPUT", MSG_MISSION_CURRENT: "MISSION_CURRENT",
     MSG_SYSTEM_TIME: "SYSTEM_TIME", MSG_HOME_POSITION: "HOME_POSITION",
+    MSG_GPS_RAW_INT: "GPS_RAW_INT",
 }
 
 DATA_STREAM_GROUPS = {
     mavlink.MAV_DATA_STREAM_RAW_SENSORS: (),
+    # ArduPilot sends GPS_RAW_INT in EXTENDED_STATUS.
     mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: (MSG_SYS_STATUS, MSG_MISSION_CURRENT,
-                                              MSG_NAV_CONTROLLER_OUTPUT),
+                                              MSG_NAV_CONTROLLER_OUTPUT, MSG_GPS_RAW_INT),
     mavlink.MAV_DATA_STREAM_RC_CHANNELS: (MSG_SERVO_OUTPUT_RAW,),
     mavlink.MAV_DATA_STREAM_RAW_CONTROLLER: (),
     mavlink.MAV_DATA_STREAM_POSITION: (MSG_GLOBAL_POSITION_INT,),
@@ -209,6 +213,23 @@ def global_position_int(nav, home, boot_s: float):
         hdg=int(round(_deg360(nav.heading) * 100.0)) % 36000)
 
 
+def gps_raw_int(fix, boot_s: float):
+    """GPS_RAW_INT from the last GPS record as received (fix type, position, speed and course
+    over ground, satellites, horizontal accuracy ``h_acc``). The receiver reports no dilution
+    of precision and no vertical accuracy: ``eph``, ``epv`` are UINT16_MAX ("unknown")."""
+    if fix is None or not _finite(fix.lat_deg, fix.lon_deg, fix.sog_mps, fix.cog_rad, fix.eph_m):
+        return None
+    return mavlink.MAVLink_gps_raw_int_message(
+        time_usec=time_boot_us(boot_s), fix_type=int(fix.fix_type),
+        lat=_clamp_int(fix.lat_deg * 1e7, -900000000, 900000000),
+        lon=_clamp_int(fix.lon_deg * 1e7, -1800000000, 1800000000), alt=0, eph=UINT16_MAX,
+        epv=UINT16_MAX, vel=_clamp_int(100.0 * fix.sog_mps, 0, UINT16_MAX - 1),
+        cog=int(round(_deg360(fix.cog_rad) * 100.0)) % 36000,
+        satellites_visible=_clamp_int(fix.satellites, 0, 254), alt_ellipsoid=0,
+        h_acc=_clamp_int(1000.0 * fix.eph_m, 0, 2**32 - 1), v_acc=0, vel_acc=0, hdg_acc=0,
+        yaw=0)
+
+
 def vfr_hud(nav, output, sheet_max_rad: float):
     """VFR_HUD: airspeed = surge, groundspeed = SOG, throttle = sheet in % of its range."""
     if nav is None or not _finite(nav.surge, nav.sog, nav.heading):
@@ -332,6 +353,8 @@ class VehicleTelemetry:
             MSG_WIND: lambda: wind(self.vehicle.nav, self.vehicle.boot_time_s()),
             MSG_WIND_COV: lambda: wind_cov(self.vehicle.nav, self.vehicle.boot_time_s()),
             MSG_HOME_POSITION: self._build_home_position,
+            MSG_GPS_RAW_INT: lambda: gps_raw_int(getattr(self.vehicle, "gps_fix", None),
+                                                 self.vehicle.boot_time_s()),
         })
 
     def heartbeat_message(self):

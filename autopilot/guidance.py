@@ -198,6 +198,12 @@ class GuidanceParams:
         doc="the tack speed is at most this fraction of the boat's own speed over the last 30 s "
             "(never below TACK_MIN_SPD); 0 = the polar alone "
             "(docs/guidance.md#param-tack-spd-steady)")
+    tack_steady_wait: float = tunable(
+        0.0, "s", 0.0, 600.0, name="TACK_STEADY_WAIT",
+        doc="TACK_SPD_STEADY bounds the tack speed only once a due tack has waited this long for "
+            "the polar's tack speed (not below IRONS_SHEET_TWS); 0 = at once: 30 s sails 9 % "
+            "faster in 14 m/s and a sea state 6 but further out of the corridor "
+            "(docs/guidance.md#param-tack-steady-wait)")
     tack_timeout: float = tunable(
         30.0, "s", 5.0, 300.0, name="TACK_TIMEOUT",
         doc="a tack whose bow has not crossed the wind onto the new board within this time has "
@@ -218,6 +224,10 @@ class GuidanceParams:
         0.7, "-", 0.0, 1.0, name="IRONS_BUILD",
         doc="after bearing away, the recovery heading is held until U reaches this fraction of "
             "the polar speed there (or IRONS_BUILD_T)")
+    irons_early_sheet_wind: float = tunable(
+        6.0, "m/s", 0.0, 30.0, name="IRONS_SHEET_TWS",
+        doc="below this true wind the sheet comes back in 15 deg inside the no-go cone's edge "
+            "when recovering from irons, above it at the edge (docs/seamanship.md#irons)")
     irons_build_timeout: float = tunable(
         60.0, "s", 1.0, 600.0, name="IRONS_BUILD_T",
         doc="longest time spent building speed after an irons recovery")
@@ -239,6 +249,11 @@ class GuidanceParams:
         4.0, "s", 0.0, 30.0, name="TACK_LEAD",
         doc="the Schmitt trigger (24)/(26) acts on the cross-track error predicted this far ahead, "
             "y_e + T dy_e/dt; 0 = the printed trigger on y_e (docs/guidance.md#param-tack-lead)")
+    maneuver_lead_max: float = tunable(
+        15.0, "s", 0.0, 60.0, name="TACK_LEAD_MAX",
+        doc="the lead time is learned from the tacks and gybes sailed (how far the boat went on "
+            "out after each), between TACK_LEAD and this; = TACK_LEAD: not learned "
+            "(docs/guidance.md#param-tack-lead)")
     turn_rate: float = tunable(
         7.0, "deg/s", 0.0, 60.0, name="WP_TURN_RATE",
         doc="turn anticipation onto a crosswind leg: the leg is left R tan(theta/2) before its end, "

@@ -137,6 +137,8 @@ class GuidanceBase(ABC):
         self._may_tack = True                   # this period's tack permission
         self._tack_speed = self.params.tack_min_speed   # this period's tack speed, m/s
         self._steady_speed = None               # U low-passed over _STEADY_SPEED_TAU, m/s
+        self._tack_wait = 0.0                   # how long a tack has been due, s
+        self._tack_due = False                  # last period: a tack was due (or under way)
         self._sail_ease = 0.0                   # this period's sheet ease (seamanship)
         self._board_tws = None                  # low-passed true wind speed for the boards
         self.seamanship.reset()
@@ -211,11 +213,26 @@ class GuidanceBase(ABC):
             # The boat's own recent speed bounds it (TACK_SPD_STEADY): in a sea the yacht sails
             # below the calm-water polar, and a tack speed it cannot reach locked tacks out.
             if self._steady_speed is None:
-                self._steady_speed = speed
+                # From the polar's close-hauled speed, not from the speed at the start: a boat
+                # starting at 1 m/s in light air and a sea tacked at once, failed, and fell into
+                # irons (docs/seamanship.md#irons); the filter brings the bound down to the
+                # speed the boat really makes within _STEADY_SPEED_TAU.
+                self._steady_speed = max(speed, self.seamanship.close_hauled_speed(tws))
             else:
                 gain = min(1.0, dt / _STEADY_SPEED_TAU)
                 self._steady_speed += gain * (speed - self._steady_speed)
-            need = max(p.tack_min_speed, min(need, p.tack_steady_ratio * self._steady_speed))
+            # Only once a due tack has waited TACK_STEADY_WAIT (default 0: at once): in a breeze
+            # and a big sea the boat reaches the polar's tack speed between the waves, and fewer
+            # tacks fail if it waits (9 % less time at 14 m/s), but the board runs on meanwhile
+            # (more corridor misses: docs/guidance.md#param-tack-steady-wait). In light air
+            # (IRONS_SHEET_TWS) always at once: there, in a sea, the boat sails below the polar
+            # for good, and waiting only let the boards run out of the corridor.
+            self._tack_wait = self._tack_wait + dt if self._tack_due else 0.0
+            if (self._tack_wait >= p.tack_steady_wait
+                    or tws < p.irons_early_sheet_wind):
+                need = max(p.tack_min_speed,
+                           min(need, p.tack_steady_ratio * self._steady_speed))
+        self._tack_due = False          # set again by this period's tack decision
         self._tack_speed = need
         if self._too_slow_to_tack:
             regain = need * _TACK_SPEED_HYSTERESIS

@@ -21,6 +21,14 @@ FINISH_FLOOR_FRACTION = 0.5
 # ---------------------------------------------------------------------------------------------
 # Composite ILOS (the paper)
 # ---------------------------------------------------------------------------------------------
+#: The lead learning's watch (TACK_LEAD_MAX): the excursion has peaked once |y_e| is this far
+#: back from its farthest, m; it is given up after this long, s; and not learned from a
+#: manoeuvre that started at a lateral speed under this, m/s.
+_LEAD_PEAK_DROP = 1.0
+_LEAD_WATCH_MAX = 60.0
+_LEAD_WEIGHT = 0.75
+_LEAD_MIN_RATE = 1.0
+
 class CompositeILOS(GuidanceBase):
     """The paper's composite ILOS guidance: crosswind ILOS, upwind and downwind zigzags.
 
@@ -60,6 +68,12 @@ class CompositeILOS(GuidanceBase):
         self._y_int = 0.0                   # y_int of (19), m
         self._clamp_side = [0, 0]           # side of the no-go / dead-run clamp (+-1, 0 = off)
         self._last_maneuver_time = -math.inf   # s, guidance time of the last tack or gybe
+        # Learned lead of the trigger, s, per zone (TACK_LEAD_MAX), and the manoeuvre watched for
+        # it: (zone, side it was heading out to, side * y_e at the start, side * dy_e/dt then,
+        # the farthest side * y_e since, start time).
+        self._lead = {"upwind": self.params.maneuver_lead_time,
+                      "downwind": self.params.maneuver_lead_time}
+        self._lead_watch = None
         self._tacks = 0
         self._gybes = 0
 
@@ -103,6 +117,7 @@ class CompositeILOS(GuidanceBase):
             self._zeta = 0
             self._y_int = 0.0
             self._clamp_side = [0, 0]
+            self._lead_watch = None
         path = self._path
         leg = path.leg
         psi_r = leg.path_angle
@@ -157,12 +172,15 @@ class CompositeILOS(GuidanceBase):
             else:
                 # (24) / (26) on the cross-track error predicted maneuver_lead_time ahead
                 # (deviation, TACK_LEAD): the boat keeps moving out while it turns.
-                predicted = y_e + p.maneuver_lead_time * self._lateral_rate(nav, psi_r, speed,
-                                                                            beta)
+                lateral_rate = self._lateral_rate(nav, psi_r, speed, beta)
+                self._learn_lead(zone, y_e)
+                predicted = y_e + self._lead[zone] * lateral_rate
                 corridor = self._finish_corridor(nav, distance, zeta, off_axis, half_plus,
                                                  half_minus)
                 candidate = schmitt_tack_side(predicted, corridor, zeta)
                 since_last = self._time - self._last_maneuver_time
+                if upwind and candidate != zeta and since_last >= p.min_maneuver_interval:
+                    self._tack_due = True       # (TACK_STEADY_WAIT)
                 # A due tack also waits until the boat is fast enough to carry it through.
                 if (candidate != zeta and since_last >= p.min_maneuver_interval
                         and (not upwind or self._may_tack)
@@ -170,6 +188,9 @@ class CompositeILOS(GuidanceBase):
                     zeta = candidate
                     self._last_maneuver_time = self._time
                     discontinuity = True
+                    side = 1.0 if lateral_rate > 0.0 else -1.0
+                    self._lead_watch = (zone, side, side * y_e, side * lateral_rate,
+                                        side * y_e, self._time)
                     if upwind:
                         self._tacks += 1
                         events.append(TACK)
@@ -193,8 +214,42 @@ class CompositeILOS(GuidanceBase):
             # the next tack waits min_maneuver_interval and the tack speed again.
             self._zeta = -self._zeta
             self._last_maneuver_time = self._time
+            # Learn the lead only from tacks that came through: the excursion of a failed one
+            # is the boat sagging back on its old board, not the overshoot of a turn.
+            self._lead_watch = None
         self._rate.update(heading_ref, dt, discontinuity or changed)
         return self._output(heading_ref, zone, tack_side, events, psi_tw)
+
+    def _learn_lead(self, zone: str, y_e: float) -> None:
+        """Learn the trigger's lead from the manoeuvre watched (TACK_LEAD_MAX; not in the paper).
+
+        After a tack or gybe the boat goes on out, by its lateral speed times about half the
+        time the turn takes, which in light air is twice what it is in a breeze (an excursion
+        of 28 m at 1.9 m/s on a steep board in 4 m/s). Once the excursion has peaked (or after
+        60 s) its time equivalent, excursion / lateral speed at the start, moves the lead half
+        way toward it, within [TACK_LEAD, TACK_LEAD_MAX] (docs/guidance.md#param-tack-lead).
+        """
+        watch = self._lead_watch
+        if watch is None:
+            return
+        w_zone, side, start, rate, peak, since = watch
+        now = side * y_e
+        if w_zone != zone:
+            self._lead_watch = None
+            return
+        if now > peak:
+            self._lead_watch = (w_zone, side, start, rate, now, since)
+            return
+        if now > peak - _LEAD_PEAK_DROP and self._time - since < _LEAD_WATCH_MAX:
+            return
+        self._lead_watch = None
+        if rate < _LEAD_MIN_RATE:
+            return          # a board nearly along the path: the excursion says nothing
+        p = self.params
+        low = p.maneuver_lead_time
+        high = p.maneuver_lead_max if p.maneuver_lead_max > low else low
+        learned = self._lead[zone] + _LEAD_WEIGHT * ((peak - start) / rate - self._lead[zone])
+        self._lead[zone] = low if learned < low else (high if learned > high else learned)
 
     def _finish_corridor(self, nav: NavState, distance: float, zeta: int, off_axis: float,
                          half_plus: float, half_minus: float) -> float:
@@ -278,6 +333,8 @@ class CompositeILOS(GuidanceBase):
         heading_off = wrap_angle(nav.heading - upwind)
         ref_off = wrap_angle(heading_ref - upwind)
         through_wind = heading_off * ref_off < 0.0 and abs(heading_off) + abs(ref_off) < math.pi
+        if through_wind:
+            self._tack_due = True               # until the bow is through (TACK_STEADY_WAIT)
         if through_wind and not self._may_tack:
             # Footed off by TACK_FOOT_DEG to build the speed for the tack sooner.
             limit = min(p.no_go_angle, abs(wrap_angle(psi_r - upwind))) + p.tack_foot_angle

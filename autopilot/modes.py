@@ -14,6 +14,7 @@ What each supported mode does on this sailboat (``docs/ground-station.md``, "Mod
 | ``LOITER`` | 5 | keep within the loiter radius of the loiter point without pointing into the wind (never inside the no-go zone) |
 | ``AUTO`` | 10 | sail the uploaded mission (composite ILOS guidance, tacking and gybing as the legs require) |
 | ``RTL`` | 11 | sail home, tacking as needed, then loiter there |
+| ``GUIDED`` | 15 | sail to the point the ground station gives (``SET_POSITION_TARGET_GLOBAL_INT``, ``DO_REPOSITION``, a mission item with ``current`` 2), tacking as needed, then loiter there |
 | ``INITIALISING`` | 16 | reported (never requested) while the autopilot waits for its first navigation state |
 
 A mode request (``SET_MODE``, ``DO_SET_MODE``) is decoded by
@@ -43,10 +44,11 @@ class Mode(enum.IntEnum):
     INITIALISING = 16
 
 
-SUPPORTED_MODES = frozenset({Mode.MANUAL, Mode.HOLD, Mode.AUTO, Mode.LOITER, Mode.RTL})
+SUPPORTED_MODES = frozenset({Mode.MANUAL, Mode.HOLD, Mode.AUTO, Mode.LOITER, Mode.RTL,
+                             Mode.GUIDED})
 """The modes a ground station may request; the others are refused (``MAV_RESULT_DENIED``)."""
 
-AUTOPILOT_MODES = frozenset({Mode.AUTO, Mode.LOITER, Mode.RTL})
+AUTOPILOT_MODES = frozenset({Mode.AUTO, Mode.LOITER, Mode.RTL, Mode.GUIDED})
 """Modes in which the guidance steers (ArduPilot's ``is_autopilot_mode()``): the heartbeat sets
 ``MAV_MODE_FLAG_GUIDED_ENABLED`` and ``NAV_CONTROLLER_OUTPUT`` is streamed in them."""
 

@@ -21,6 +21,12 @@ _GAIN_REF_SPEED = 4.0      # m/s, U_ar of rudder_gain_nominal
 _GAIN_MIN_AWS = 2.0        # m/s
 _GAIN_MIN_SPEED = 1.0      # m/s
 _TWO_PI = 2.0 * math.pi
+# Easing ahead of a bear-away (not in the paper; docs/controller.md#ease-ahead): while the heading
+# asked for is further off the true wind than the bow and the mean heel is within _EASE_AHEAD_HEEL
+# of SAIL_HEEL_MAX, the boom is set for the apparent wind that much further aft (at most
+# _EASE_AHEAD_MAX), so the winch, which moves at its own rate, starts out before the turn.
+_EASE_AHEAD_HEEL = math.radians(5.0)
+_EASE_AHEAD_MAX = math.radians(30.0)
 
 
 class PaperController:
@@ -280,9 +286,24 @@ class PaperController:
                 lift_demand += weight * (self._peak_lift - lift_demand)
         yaw_demand = self.lambda_gr * alpha_m       # u_dr = -C_RL demand (41), note 5
 
+        bear_away = 0.0
+        if math.isfinite(nav.true_wind_from):
+            # Also through a tack (the bow nearer the wind than the new board): restricting it to
+            # bearing away on the bow's side, from close-hauled or freer, met every criterion in
+            # 4 fewer envelope runs and left a 10 s mean heel of 25.7 deg
+            # (docs/controller.md#ease-ahead).
+            bear_away = (abs(math.remainder(psi_d - nav.true_wind_from, _TWO_PI))
+                         - abs(math.remainder(psi - nav.true_wind_from, _TWO_PI)))
         attack, sheet, sail_angle, sail_high, sail_low = self._sail_command(
-            lift_demand, abs_awa, side, phi, guidance.sail_ease, dt)
+            lift_demand, abs_awa, side, phi, guidance.sail_ease, dt, bear_away)
         rudder, ratio, eps1, rudder_saturated = self._rudder_command(yaw_demand)
+        if rudder_saturated and guidance.recovery == "irons":
+            # Irons recovery (docs/seamanship.md#irons): the full servo range, not (41)'s bound at
+            # the rudder's maximum lift. Going astern at 0.2-0.3 m/s the flow meets the rudder
+            # from behind, where (41)'s lift curve does not hold; from rest head to wind in
+            # 4 m/s and a sea state 3 the bow got out of the cone in 1 of 8 winds within 1500 s
+            # at 26.5 deg, in 6 of 8 at 35 deg.
+            rudder = p.rudder_max if rudder > 0.0 else -p.rudder_max
         self._adapt_gains(alpha_n, alpha_m, u_e, r_e, sail_high or sail_low, rudder_saturated,
                           guidance.recovery, dt)
 
@@ -427,8 +448,13 @@ class PaperController:
         self.lambda_gr = self.gain_ratio_r / self.nominal_gr
 
     def _sail_command(self, lift_demand: float, abs_awa: float, side: float, phi: float,
-                      ease: float, dt: float) -> tuple:
-        """(41), sail: attack angle, sheet and boom angle, with the heel limit and seamanship."""
+                      ease: float, dt: float, bear_away: float = 0.0) -> tuple:
+        """(41), sail: attack angle, sheet and boom angle, with the heel limit and seamanship.
+
+        ``bear_away``: how much further off the true wind the heading asked for is than the
+        bow, rad (> 0 while bearing away): the sheet is eased ahead of the turn near the heel
+        limit (_EASE_AHEAD_HEEL).
+        """
         p = self.params
         # (41), sail: pre-stall inverse of the refitted (6), bounds of the speed regime (note 7).
         attack, sail_high, sail_low = self.sail_attack_command(lift_demand, abs_awa)
@@ -449,6 +475,11 @@ class PaperController:
         self._sail_at_max_drive = sail_high
         self._sail_luffing = sail_low
         boom = abs_awa - attack
+        if (bear_away > 0.0 and self._heel_filtered is not None
+                and abs(self._heel_filtered) > self._heel_max - _EASE_AHEAD_HEEL):
+            # Ease ahead of the bear-away: a 25.9 t yacht bearing away 75 deg in a 16 m/s gust
+            # heeled to 44 deg with the boom near the centreline while the winch caught up.
+            boom += bear_away if bear_away < _EASE_AHEAD_MAX else _EASE_AHEAD_MAX
         if boom < 0.0:
             boom = 0.0
         sheet = boom if boom < p.sheet_max else p.sheet_max

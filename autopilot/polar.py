@@ -107,6 +107,9 @@ class SpeedPolar:
         unlike the table's 5 deg columns), rad; cached per 0.05 m/s of wind."""
         key = (round(true_wind_speed / 0.05), upwind)
         cache = self.__dict__.setdefault("_vmg_cache", {})
+        best = cache.get(key)
+        if best is not None:
+            return best
         if key not in cache:
             tws = key[0] * 0.05
             lo, hi = self.angles[0], self.angles[-1]

@@ -33,18 +33,19 @@ import sys
 import time
 
 from autopilot.core import CONTROLLERS, AutopilotCore, CoreConfig
-from autopilot.mission_plan import LOITER, RTL, SPEED, WAYPOINT, PlanItem
+from autopilot.mission_plan import plan_from_items  # noqa: F401 (the process's conversion)
 from autopilot.modes import Mode
 from autopilot.parameters import ParameterStore
 from autopilot.tunables import core_configuration, parameter_definitions
 from autopilot.types import EventKind
+from autopilot.boards import (board_sailing, markers_stopped, open_board, parse_board,
+                              vehicle_filenos)
 from autopilot.vehicle_adapter import VehicleAdapter
 from mavlink_bridge import links as mlinks
 from mavlink_bridge import vehicle_link as vl
 from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
     MAV_AUTOPILOT_GENERIC, MAV_MODE_FLAG_SAFETY_ARMED, MAV_TYPE_SURFACE_BOAT)
 from mavlink_bridge.mission import HomePosition, MissionStore
-from navlib.geodesy import geodetic_to_ned
 from navlib.persistence import atomic_write_text
 
 #: Real time: heartbeats, ground-station traffic and link checks are not started when the next
@@ -55,9 +56,6 @@ SIM_CLOCK_LOSS_S = 1.0
 #: A time stamp this far behind the last one means the boat's time base restarted, s.
 TIME_RESET_S = 1.0
 #: HEARTBEAT identity on the vehicle link (docs/vehicle-link.md section 2).
-
-# MAV_CMD numbers of the mission items the core sails.
-_CMD_WAYPOINT, _CMD_LOITER_UNLIM, _CMD_RTL, _CMD_CHANGE_SPEED = 16, 17, 20, 178
 
 LOG_COLUMNS = ("t", "frame", "mode", "armed", "north", "east", "heading", "heel", "surge", "sway",
                "heading_ref", "zone", "leg", "target_seq", "xte", "speed_ref", "set_speed",
@@ -108,26 +106,6 @@ class ClockMapper:
         self._last_local = local_now
         self._last_remote = remote_s
         return remote_s + self.offset
-
-
-def plan_from_items(items, home_lat, home_lon):
-    """Mission items (``mavlink_bridge.mission.MissionItem``) -> :class:`PlanItem` in local metres
-    about home. Items the core does not sail are skipped (the mission protocol refuses them)."""
-    plan = []
-    for it in items:
-        cmd = int(it.command)
-        if cmd in (_CMD_WAYPOINT, _CMD_LOITER_UNLIM):
-            n, e = geodetic_to_ned(it.x / 1e7, it.y / 1e7, home_lat, home_lon)
-            if cmd == _CMD_WAYPOINT:
-                plan.append(PlanItem(it.seq, WAYPOINT, n, e, max(0.0, float(it.param2)),
-                                     max(0.0, float(it.param1))))
-            else:
-                plan.append(PlanItem(it.seq, LOITER, n, e))
-        elif cmd == _CMD_RTL:
-            plan.append(PlanItem(it.seq, RTL))
-        elif cmd == _CMD_CHANGE_SPEED and float(it.param2) > 0:
-            plan.append(PlanItem(it.seq, SPEED, speed=float(it.param2)))
-    return plan
 
 
 #: Steps whose timing is kept for percentiles: the first and the most recent ones (5 minutes
@@ -237,8 +215,9 @@ class AutopilotProcess(VehicleAdapter):
             home[0] if home else 0.0, home[1] if home else 0.0, controller=args.controller,
             **self._core_settings(navigation=True)))
         self.parameter_store.on_change(self._parameter_changed)
-        self.vehicle = mlinks.Link(args.vehicle or mlinks.default_vehicle_urls(args.instance)[1],
-                                   self.system_id, mlinks.AUTOPILOT_COMPONENT_ID)
+        self.gcs = None                  # say() before the ground-station links are up
+        self.vehicle = open_board(args.board, args.vehicle or mlinks.default_vehicle_urls(
+            args.instance)[1], self.system_id, self.say, self.period, args.follow_board_clock)
         self.vehicle_hb = mlinks.HeartbeatSender(self.vehicle, MAV_TYPE_SURFACE_BOAT,
                                                  MAV_AUTOPILOT_GENERIC)
         self.clock_map = ClockMapper()
@@ -259,6 +238,7 @@ class AutopilotProcess(VehicleAdapter):
             self._log.writerow(LOG_COLUMNS)
         self.gcs = None
         self._setup_gcs()
+        self.onboard_log = self._open_onboard_log()
         if args.home is not None:
             self.mission_store.set_home(HomePosition.from_degrees(*args.home))
         self._load_mission(initial=True)
@@ -339,6 +319,22 @@ class AutopilotProcess(VehicleAdapter):
         urls = self.args.gcs or [mlinks.default_gcs_url(self.args.instance)]
         self.gcs = build_ground_station(self, urls)
 
+    def _open_onboard_log(self):
+        """The telemetry log of both links (autopilot/onboard_log.py); None if LOG_TLOG is 0 or
+        it cannot be opened (said, and the autopilot runs on without it)."""
+        from autopilot.log_config import OnboardLogConfig
+        from autopilot.onboard_log import open_onboard_log, serve_logs
+        config = OnboardLogConfig(**core_configuration(self.parameter_store.values())["log"])
+        links = [self.vehicle] + (self.gcs.links if self.gcs is not None else [])
+        try:
+            log = open_onboard_log(self.state_dir, config, links)
+        except OSError as exc:
+            self.say(f"onboard log not written: {exc}", 3)
+            return None
+        if log is not None and self.gcs is not None:
+            serve_logs(self.gcs, log)
+        return log
+
     def say(self, text, severity=6):
         print(f"autopilot: {text}", file=self.log, flush=True)
         if self.gcs is not None:
@@ -397,6 +393,9 @@ class AutopilotProcess(VehicleAdapter):
         prev_fs = self.core.failsafe_reason
         status = self.core.step(t)
         out = status.output
+        # Companion mode: the board's own control takes over while the autopilot is not sailing.
+        board_sailing(self.vehicle, status.armed and status.failsafe is None
+                      and self.vehicle_lost is None)
         self.vehicle.send(vl.ActuatorCommandRecord(max(0.0, t), frame, out.rudder, out.sheet))
         end = time.monotonic()
         self.stats.record(start, end, self.period)
@@ -422,7 +421,8 @@ class AutopilotProcess(VehicleAdapter):
             elif kind is EventKind.TACK_FAILED:
                 self.say("tack failed: back to the old board", 4)
             elif kind is EventKind.MISSION_COMPLETE:
-                self.say("mission complete")
+                self.say("mission complete" + (
+                    "" if core.mode == Mode.HOLD else f": {core.mode.name} (MIS_DONE_BEHAVE)"))
                 self._save_state()
             elif kind is EventKind.FAILSAFE:
                 self.say(f"failsafe ({ev.reason}): rudder centred, sail eased", 2)
@@ -437,11 +437,17 @@ class AutopilotProcess(VehicleAdapter):
             elif kind in (EventKind.RTL, EventKind.LOITER, EventKind.HOME_REACHED):
                 self.say(kind.value.replace("_", " "))
                 self._save_state()
+            elif kind is EventKind.GUIDED_REACHED:
+                self.say("reached the guided point: loitering there")
         seq = status.current_seq
         if self.mission_store.items and seq != self.mission_store.current:
             # A seq the store does not hold (a mission replaced meanwhile) is not persisted.
             with contextlib.suppress(ValueError):
                 self.mission_store.set_current(seq)
+        if self.gcs is not None and any(ev.kind in (EventKind.WAYPOINT_REACHED,
+                                                    EventKind.MISSION_COMPLETE)
+                                        for ev in status.events):
+            self.gcs.mission_current_changed()   # at once, as ArduPilot (MAVSDK's progress)
         if self._log_fh:
             g, nav = status.guidance, status.nav
             sig = out.signals
@@ -459,7 +465,7 @@ class AutopilotProcess(VehicleAdapter):
                 status.failsafe or "", ";".join(map(str, status.events))])
 
     def _wait(self, timeout):
-        fds = [f for f in [self.vehicle.fileno()] + (self.gcs.filenos() if self.gcs else [])
+        fds = [f for f in vehicle_filenos(self.vehicle) + (self.gcs.filenos() if self.gcs else [])
                if f is not None]
         if timeout <= 0 or not fds:
             return
@@ -488,6 +494,7 @@ class AutopilotProcess(VehicleAdapter):
             now = time.monotonic()
             if self.sim_clock and now - self.last_frame_wall > SIM_CLOCK_LOSS_S:
                 self.sim_clock = False
+                markers_stopped(self.vehicle)
                 self.core.reset_navigation()
                 self.clock_map = ClockMapper()
                 self.say("frame markers stopped: back on the autopilot's own clock", 4)
@@ -535,6 +542,9 @@ class AutopilotProcess(VehicleAdapter):
                         "failsafe_events": self.core.failsafe_events}
             if self.gcs is not None:
                 counters["gcs"] = self.gcs.stats()
+            board_stats = getattr(self.vehicle, "stats", None)
+            if board_stats is not None:
+                counters["board"] = board_stats()
             with open(self.args.stats, "w", encoding="utf-8") as fh:
                 json.dump({**summary, **counters}, fh, indent=2)
         self.say(f"stopping: {summary.get('steps', 0)} steps, {summary.get('overruns', 0)} "
@@ -546,6 +556,8 @@ class AutopilotProcess(VehicleAdapter):
         if self.gcs is not None:
             self.gcs.close()
         self.vehicle.close()
+        if self.onboard_log is not None:
+            self.onboard_log.close()
 
 
 def _pair(text):
@@ -571,10 +583,18 @@ def build_parser():
     ap.add_argument("-I", "--instance", type=int, default=0,
                     help="instance N: vehicle link udpout:127.0.0.1:9005+10N, GCS "
                          "udpout:127.0.0.1:14550+10N, system id 1+N (default 0)")
-    ap.add_argument("--vehicle", default=None, help="vehicle-link URL (udpin:/udpout:/tcp:/serial)")
+    ap.add_argument("--vehicle", default=None, help="vehicle-link URL (udpin:/udpout:/tcp:/serial); "
+                    "with --board nmea: the servo board's")
+    ap.add_argument("--board", type=parse_board, default=None, metavar="KIND[:URL]",
+                    help="the boat: link (default: sensors and servos on --vehicle), nmea:URL "
+                         "(NMEA 0183 instruments from URL, servos on --vehicle) or ardupilot:URL "
+                         "(companion to an ArduPilot Rover board); docs/real-boat.md")
     ap.add_argument("--gcs", action="append", default=None,
                     help="ground-station link URL (repeatable; default udpout:127.0.0.1:14550+10N)")
     ap.add_argument("--no-gcs", action="store_true", help="no ground-station link at all")
+    ap.add_argument("--follow-board-clock", action="store_true",
+                    help="--board ardupilot: step on the board's boot clock instead of the wall "
+                         "clock (an ArduPilot SITL running faster than real time)")
     ap.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1 + N)")
     ap.add_argument("--rate", type=float, default=10.0, help="control rate, Hz (default 10)")
     ap.add_argument("--controller", choices=CONTROLLERS, default="paper",

@@ -52,7 +52,14 @@ _STALL_YAW_RATE = math.radians(1.0)
 _BEAR_AWAY_ERROR = math.radians(10.0)   # heading this much short of a bear-away: ease
 _BEAR_AWAY_EASE = 0.5                   # fraction of the attack angle eased then
 _BUILD_FREE = math.radians(15.0)        # building speed this far off the boards
+_BUILD_EARLY = math.radians(15.0)       # sheet in this far inside the cone edge (irons)
 _FALLING_OFF = math.radians(10.0)       # bow this much further off over IRONS_TIME: not irons
+# Light air (IRONS_SHEET_TWS): the sheet eased this long from the start of a recovery, then held
+# in this long, in turn, s. Eased works in flat water (65 s), held in works in a sea (186 s);
+# the autopilot does not know the sea, so it tries both, as a sailor would
+# (docs/seamanship.md#irons).
+_LIGHT_EASED_S = 90.0
+_LIGHT_HELD_IN_S = 240.0
 
 
 
@@ -71,6 +78,8 @@ class Seamanship:
     def __init__(self, params, polar: SpeedPolar | None = None) -> None:
         self.params = params
         self.polar = polar if polar is not None else SpeedPolar.from_yaml()
+        self._boards_key = None         # the wind and parameters of _boards_value
+        self._boards_value = None
         self.reset()
 
     def reset(self) -> None:
@@ -80,31 +89,42 @@ class Seamanship:
         self._suspect_since = None      # time irons conditions started to hold, s
         self._suspect_off = 0.0         # |heading - wind| then, rad
         self._state_since = 0.0
+        self._recovery_since = None     # time the recovery (irons, building) began, s
         self._tack = None               # (start time, new side) of the tack being watched
         self.tack_failed = False        # set for one period when a watched tack failed
 
     # ------------------------------------------------------------------------------------------
+    def _boards(self, true_wind_speed: float) -> tuple:
+        """(upwind board angle, downwind board angle, close-hauled polar speed) in this wind,
+        computed once per wind value, polar and parameter set: guidance and this module ask
+        for them several times per control step with the same estimate."""
+        p = self.params
+        key = (true_wind_speed, id(self.polar), p.vmg_boards, p.no_go_angle, p.dead_run_angle)
+        if key != self._boards_key:
+            if not p.vmg_boards:
+                up, down = p.no_go_angle, p.dead_run_angle
+            else:
+                best = self.polar.best_vmg_angle(true_wind_speed, upwind=True)
+                up = best if best > p.no_go_angle else p.no_go_angle
+                best = math.pi - self.polar.best_vmg_angle(true_wind_speed, upwind=False)
+                down = best if best > p.dead_run_angle else p.dead_run_angle
+            self._boards_key = key
+            self._boards_value = (up, down, self.polar.speed(true_wind_speed, up))
+        return self._boards_value
+
     def upwind_board_angle(self, true_wind_speed: float) -> float:
         """Angle off the wind of the upwind zigzag boards, rad: theta_max, or the polar's best
         VMG angle where that is wider (SAIL_VMG_BOARDS; light air: 55 deg at 4 m/s)."""
-        p = self.params
-        if not p.vmg_boards:
-            return p.no_go_angle
-        best = self.polar.best_vmg_angle(true_wind_speed, upwind=True)
-        return best if best > p.no_go_angle else p.no_go_angle
+        return self._boards(true_wind_speed)[0]
 
     def downwind_board_angle(self, true_wind_speed: float) -> float:
         """Angle off the dead run of the downwind zigzag boards, rad: vartheta_max, or where the
         polar's best downwind VMG lies further from the dead run (SAIL_VMG_BOARDS)."""
-        p = self.params
-        if not p.vmg_boards:
-            return p.dead_run_angle
-        best = math.pi - self.polar.best_vmg_angle(true_wind_speed, upwind=False)
-        return best if best > p.dead_run_angle else p.dead_run_angle
+        return self._boards(true_wind_speed)[1]
 
     def close_hauled_speed(self, true_wind_speed: float) -> float:
         """Polar speed on the upwind boards (:meth:`upwind_board_angle`) in this wind, m/s."""
-        return self.polar.speed(true_wind_speed, self.upwind_board_angle(true_wind_speed))
+        return self._boards(true_wind_speed)[2]
 
     def tack_speed(self, true_wind_speed: float) -> float:
         """Speed U a tack needs in this wind, m/s (see the module docstring)."""
@@ -196,6 +216,7 @@ class Seamanship:
                     self.tack_failed = True
                     events.append(TACK_FAILED)
                 self._enter(IRONS, time_s)
+                self._recovery_since = time_s
                 self.side = 1 if off >= 0.0 else -1
                 events.append(IRONS_EVENT)
                 changed = True
@@ -203,7 +224,7 @@ class Seamanship:
             # The side is kept (a seaway swings the bow +-20 deg about the wind; following it
             # flipped the helm every few seconds and the boat sailed astern for minutes), unless
             # the bow has fallen right off on the other side: then build speed there.
-            if abs(off) >= p.no_go_angle:
+            if abs(off) >= p.no_go_angle - self._build_early(true_wind_speed):
                 self.side = 1 if off > 0.0 else -1
                 self._enter(BUILDING, time_s)
         elif self.state == BUILDING:
@@ -217,9 +238,10 @@ class Seamanship:
             built = speed >= need
             if built or time_s - self._state_since > p.irons_build_timeout:
                 self._enter(SAILING, time_s)
+                self._recovery_since = None
                 events.append(IRONS_RECOVERED)
                 changed = True
-            elif in_cone and slow:
+            elif slow and abs(off) < p.no_go_angle - self._rebuild_margin(true_wind_speed):
                 self._enter(IRONS, time_s)       # lost it again: ease and fall off
         if self.state == BUILDING:
             # Speed is built a little free of the boards, not on the 80 deg of the fall-off: on a
@@ -240,8 +262,32 @@ class Seamanship:
                 ease = _BEAR_AWAY_EASE
             return heading_ref, ease, changed
         heading_out = wrap_pi(wind_from + self.side * (p.no_go_angle + p.irons_bear_away))
-        ease = 1.0 if self.state == IRONS else 0.0
+        ease = self._irons_ease(time_s, true_wind_speed)
         return heading_out, ease, changed
+
+    def _irons_ease(self, time_s: float, true_wind_speed: float) -> float:
+        """The sheet ease in irons: fully eased; in light air eased and held in by turns."""
+        if self._build_early(true_wind_speed) == 0.0 or self._recovery_since is None:
+            return 1.0
+        phase = (time_s - self._recovery_since) % (_LIGHT_EASED_S + _LIGHT_HELD_IN_S)
+        return 1.0 if phase < _LIGHT_EASED_S else 0.0
+
+    def _build_early(self, true_wind_speed: float) -> float:
+        """How far inside the cone's edge the sheet comes back in after irons, rad.
+
+        In light air (IRONS_SHEET_TWS) an eased sheet leaves the bow 30-40 deg off the wind in a
+        seaway, with no drive for the rudder: sheeted in there, the sail drives the boat ahead
+        and the bow falls off (docs/seamanship.md#irons). In a breeze a sail sheeted in inside
+        the cone holds the bow up against the rudder, and the eased sheet gets it to the edge.
+        """
+        return _BUILD_EARLY if true_wind_speed < self.params.irons_early_sheet_wind else 0.0
+
+    def _rebuild_margin(self, true_wind_speed: float) -> float:
+        """How far inside the cone's edge a slow bow sends a speed build back to easing, rad:
+        at the edge in a breeze; in light air, where the build starts 15 deg inside it,
+        _FALL_OFF_MARGIN further in (else it would ease at once)."""
+        early = self._build_early(true_wind_speed)
+        return early + _FALL_OFF_MARGIN if early > 0.0 else 0.0
 
     def _enter(self, state: str, time_s: float) -> None:
         self.state = state

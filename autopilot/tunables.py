@@ -7,7 +7,8 @@ Each parameter set declares its tunables as ``autopilot.tunable.tunable`` fields
 ones are vehicle parameters. This module only turns them into
 :class:`autopilot.parameters.ParamDef` rows and maps a store's values back to the configuration
 the core is built from. ``python -m autopilot.tunables`` prints the table of
-``docs/parameters.md``.
+``docs/parameters.md``; ``--write-pdef FILE`` writes ArduPilot-format metadata
+(``autopilot/param_metadata.py``).
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from autopilot.baseline import BaselineControllerParams
 from autopilot.controller import PaperControllerParams
 from autopilot.core import CoreConfig
 from autopilot.guidance import GuidanceParams
+from autopilot.log_config import OnboardLogConfig
 from autopilot.navigation import NavigationConfig
 from autopilot.parameters import ParamDef, markdown_table
 from autopilot.tunable import from_mapping, parameter_names, tunables
@@ -30,6 +32,7 @@ SECTIONS = (
     ("core", "autopilot", CoreConfig),
     ("navigation", "autopilot", NavigationConfig),
     ("arming", "autopilot", ArmingConfig),
+    ("log", "autopilot", OnboardLogConfig),
 )
 
 
@@ -76,7 +79,21 @@ def main(argv=None):
                     f"the {BEGIN_TABLE} / {END_TABLE} markers of a page.")
     parser.add_argument("--write", metavar="PAGE",
                         help="replace the table in PAGE (e.g. docs/parameters.md)")
+    parser.add_argument("--write-pdef", metavar="FILE",
+                        help="write ArduPilot-format parameter metadata (apm.pdef.xml) to FILE, "
+                             "e.g. ~/.mavproxy/Rover.xml for MAVProxy's param help")
     args = parser.parse_args(argv)
+    if args.write_pdef is not None:
+        from autopilot.param_metadata import pdef_xml
+        try:
+            with open(args.write_pdef, "w", encoding="utf-8") as f:
+                f.write(pdef_xml(parameter_definitions()))
+        except OSError as exc:
+            parser.error(f"cannot write {args.write_pdef}: {exc}")
+        print(f"wrote the metadata of {len(parameter_definitions())} parameters to "
+              f"{args.write_pdef}")
+        if args.write is None:
+            return 0
     table = markdown_table(parameter_definitions()).strip()
     if args.write is None:
         print(table)

@@ -27,6 +27,7 @@ class EventKind(str, enum.Enum):
     RTL = "rtl"
     LOITER = "loiter"
     HOME_REACHED = "home_reached"
+    GUIDED_REACHED = "guided_reached"       # GUIDED: the point reached, loitering there
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,8 @@ import math
 import time
 
 from autopilot.arming import prearm_failures, parameter_failure
-from autopilot.modes import AUTOPILOT_MODES, Mode
+from autopilot.modes import Mode
+from navlib.geodesy import geodetic_to_ned
 from autopilot.tunables import core_configuration
 from mavlink_bridge import vehicle_link as vl
 from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
@@ -23,6 +24,8 @@ from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is
     MISSION_STATE_NO_MISSION, MISSION_STATE_NOT_STARTED, MISSION_STATE_PAUSED)
 from mavlink_bridge.gcs_encoding import SENSOR_PREARM
 
+#: The modes a restart may resume (BOOT_RESUME): GUIDED's point is not kept, so not GUIDED.
+RESUMABLE_MODES = (Mode.AUTO, Mode.RTL, Mode.LOITER)
 #: MISSION_CURRENT.mission_mode: 1 in a mode that runs the mission (AUTO), 2 suspended.
 _MISSION_MODE_IN, _MISSION_MODE_SUSPENDED = 1, 2
 
@@ -49,6 +52,11 @@ class VehicleAdapter:
     @property
     def output(self):
         return self.core.last_output
+
+    @property
+    def gps_fix(self):
+        """The last GPS record from the boat (GPS_RAW_INT), or None."""
+        return self.last_fix
 
     @property
     def failsafe(self):
@@ -165,6 +173,7 @@ class VehicleAdapter:
             if refused is not None:
                 return refused
         self.set_mission_current(max(1, int(first)))
+        self.core.reset_jumps()          # the mission starts again: every DO_JUMP afresh
         if not self.core.armed:
             self._arm_now()
         self.core.set_mode(Mode.AUTO)
@@ -211,6 +220,29 @@ class VehicleAdapter:
         self.core.set_current(seq)
         return True
 
+    def guided_goto(self, lat_deg, lon_deg, change_mode=True):
+        """GUIDED: sail to (lat_deg, lon_deg), then loiter there (DO_REPOSITION,
+        SET_POSITION_TARGET_GLOBAL_INT, a mission item with current 2). Outside GUIDED the mode
+        changes first when ``change_mode`` (DO_REPOSITION's flag), else DENIED, as ArduPilot."""
+        if self.home is None:
+            self.say("Guided: no home yet (no fix)", MAV_SEVERITY_WARNING)
+            return MAV_RESULT_TEMPORARILY_REJECTED
+        if self.core.mode != Mode.GUIDED:
+            if not change_mode:
+                return MAV_RESULT_DENIED
+            result = self.request_mode(Mode.GUIDED)
+            if result != MAV_RESULT_ACCEPTED:
+                return result
+        north, east = geodetic_to_ned(lat_deg, lon_deg, *self.home)
+        old = self.core.guided_target
+        if old is not None and math.hypot(north - old[0], east - old[1]) < 0.5:
+            return MAV_RESULT_ACCEPTED     # the same point again (a streamed target): no new leg
+        if not self.core.set_guided_target(north, east):
+            return MAV_RESULT_DENIED
+        self.say(f"guided to {lat_deg:.7f}, {lon_deg:.7f} ({math.hypot(north, east):.0f} m "
+                 f"from home)")
+        return MAV_RESULT_ACCEPTED
+
     def set_speed(self, speed_mps=None):
         """DO_CHANGE_SPEED as a command: the set speed now (None: back to the mission's)."""
         if not self.core.set_speed(speed_mps):
@@ -235,7 +267,6 @@ class VehicleAdapter:
         if mode is None or fix is None or fix.fix_type < vl.GPS_MIN_FIX_TYPE:
             return
         if self.resume_home is not None:
-            from navlib.geodesy import geodetic_to_ned
             north, east = geodetic_to_ned(fix.lat_deg, fix.lon_deg, *self.resume_home)
             distance, limit = math.hypot(north, east), self._param("BOOT_RESUME_DIST")
             if distance > limit:
@@ -260,7 +291,7 @@ class VehicleAdapter:
         if self.args.auto and self.mission_store.items:
             self.resume_pending = Mode.AUTO
         elif (self._param("BOOT_RESUME") and stored and stored.get("armed")
-              and mode in AUTOPILOT_MODES):
+              and mode in RESUMABLE_MODES):
             self.resume_pending = Mode(mode)
         store_home = self.mission_store.home
         self.resume_home = ((store_home.latitude_deg, store_home.longitude_deg)

@@ -116,7 +116,20 @@ class SpeedSettable(Protocol):
         when None. Return a MAV_RESULT."""
 
 
+@runtime_checkable
+class Guidable(Protocol):
+    """Optional extension of :class:`Vehicle`: the GUIDED inputs (autopilot/gcs_guided.py).
+
+    Without ``guided_goto`` the server answers them FAILED (``MAV_MISSION_ERROR``).
+    """
+
+    def guided_goto(self, lat_deg: float, lon_deg: float, change_mode: bool) -> int:
+        """GUIDED: sail to the point (WGS-84 deg, finite and in range), then loiter there;
+        outside GUIDED switch to it first when ``change_mode``, else refuse. A MAV_RESULT."""
+
+
 __all__ = [
+    "Guidable",
     "ActuatorFeedback",
     "FAILSAFE_REASONS",
     "SENSOR_AHRS",

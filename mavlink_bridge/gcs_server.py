@@ -32,6 +32,7 @@ from .dialect.sailboat import (  # MAVLink numbers: the dialect is their one sou
 from .gcs_common import (MAX_GCS_TRACKED, MAX_PEERS, MISSION_MESSAGE_TYPES,  # noqa: F401
                          PARAM_MESSAGE_TYPES, Context, GroundStationConfig, LinkState, Refused,
                          integer_param, is_unset)  # noqa: F401
+from .log_protocol import LOG_MESSAGE_TYPES
 from .signing import SignatureVerifier, normalise_key
 from .statustext import split_statustext
 
@@ -139,6 +140,8 @@ class GroundStationProtocol(ABC):
         self._gcs_lost = False
         self._statustext_id = 0
         self._closed = False
+        #: A :class:`mavlink_bridge.log_protocol.LogServer` answering LOG_* (None: ignored).
+        self.log_server = None
         # Handlers of the protocol itself; the vehicle side adds its own (what each command does).
         self._message_handlers = {
             "HEARTBEAT": self._on_heartbeat,
@@ -146,6 +149,7 @@ class GroundStationProtocol(ABC):
             "COMMAND_INT": self._on_command_int,
             "REQUEST_DATA_STREAM": self._on_request_data_stream,
             "SETUP_SIGNING": self._on_setup_signing,
+            **{name: self._on_log_message for name in LOG_MESSAGE_TYPES},
         }
         self._command_handlers = {
             MAV_CMD_GET_MESSAGE_INTERVAL: self._cmd_get_message_interval,
@@ -249,6 +253,8 @@ class GroundStationProtocol(ABC):
             for message in state.link.recv(max_items=self.config.max_messages_per_poll):
                 self._dispatch(state, message, now)
         self.mission_server.update(now)
+        if self.log_server is not None:
+            self.log_server.poll(now)
         if self.param_server is not None:
             for outgoing in self.param_server.poll(now):
                 self.send_to(outgoing.destination, outgoing.message)
@@ -433,6 +439,15 @@ class GroundStationProtocol(ABC):
         if (self.mission_server.on_mission_changed is None
                 and self.mission_server.store.items is not before):
             self._call_vehicle("mission_changed")
+
+    def _on_log_message(self, message, ctx: Context) -> None:
+        if self.log_server is None:
+            self.ignored["no_log_server"] += 1
+            return
+        if not self._for_us(message.target_system, message.target_component):
+            self.ignored["not_for_us"] += 1
+            return
+        self.log_server.handle_message(message, ctx.sender)
 
     def _on_param_message(self, message, ctx: Context) -> None:
         if self.param_server is None:

@@ -1,8 +1,10 @@
 """MAVLink 2 links over pymavlink: URLs, the :class:`Link` class, heartbeats and peer tracking.
 
-A :class:`Link` opens its transport with ``pymavlink.mavutil.mavlink_connection`` (UDP in and out,
-TCP client and server, serial through pyserial) or, for a serial device when pyserial is missing,
-with :class:`mavlink_bridge.posix_serial.PosixSerialPort`. It packs and parses with its own
+A :class:`Link` opens UDP (in and out) on a plain socket (:class:`mavlink_bridge.transports.UdpTransport`),
+TCP client and server and serial through pyserial with ``pymavlink.mavutil.mavlink_connection``
+(imported only then: it brings numpy and two more dialects, docs/performance.md#footprint) or, for
+a serial device when pyserial is missing, with :class:`mavlink_bridge.posix_serial.PosixSerialPort`.
+It packs and parses with its own
 ``MAVLink`` objects built from the generated sailboat dialect (:mod:`mavlink_bridge.dialect`), so
 it sends MAVLink 2 with the system and component ids it was given, whatever dialect ``mavutil``
 was set to in the process.
@@ -25,18 +27,14 @@ from typing import Callable
 # MAVLink 2 before pymavlink's mavutil is imported (it reads MAVLINK20 once, at import).
 os.environ["MAVLINK20"] = "1"
 
-from pymavlink import mavutil  # noqa: E402
-
 from .dialect import sailboat as mavlink  # noqa: E402
 from .link_urls import (  # noqa: E402,F401  (re-exported: the conventions of every link)
     ACCEPTED_FORMS, AUTOPILOT_COMPONENT_ID, BOARD_COMPONENT_ID, DEFAULT_BAUD, GCS_PORT,
     INSTANCE_PORT_STEP, MAX_READS_PER_RECV, MAX_RESCANS_PER_READ, STREAM_WRITE_TIMEOUT_S,
     VEHICLE_LINK_PORT, LinkAddress, LinkUrlError, default_gcs_url, default_system_id,
     default_vehicle_urls, instance_port, parse_link_url)
-from .posix_serial import PosixSerialPort  # noqa: E402
-from .transports import (  # noqa: E402
-    PosixSerialTransport, PyserialTransport, TcpClientTransport, TcpServerTransport,
-    UdpTransport, pyserial_available)
+from .contract_frames import ContractFrameDecoder  # noqa: E402
+from .transports import open_transport, pyserial_available  # noqa: E402,F401
 from .vehicle_link import (  # noqa: E402
     HEARTBEAT_LOSS_S,
     VehicleLinkCodec,
@@ -143,6 +141,11 @@ class Link:
         ``tcp`` only: connection attempts after the first (pymavlink's ``retries``).
     tcp_retry_delay_s : float
         ``tcp`` only: pause between connection attempts, s.
+    fast_decode : bool
+        True (default): datagrams' plain contract frames go straight to records
+        (:class:`~mavlink_bridge.contract_frames.ContractFrameDecoder`), everything else through
+        pymavlink's parser; False: every frame through pymavlink's parser (the reference path,
+        same results, tests/test_fast_paths.py).
 
     Attributes
     ----------
@@ -183,6 +186,7 @@ class Link:
         udp_client_timeout_s: float = 0.0,
         tcp_connect_retries: int = 3,
         tcp_retry_delay_s: float = 0.2,
+        fast_decode: bool = True,
     ) -> None:
         for name, value, low in (("source_system", source_system, 1), ("source_component", source_component, 0)):
             if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= 255:
@@ -194,6 +198,9 @@ class Link:
         self.codec = VehicleLinkCodec(config)
         self.counters = LinkCounters()
         self.last_bad_reason = ""
+        #: ``recorder(frame_bytes)`` is called with every frame sent and every good frame
+        #: received (a :class:`mavlink_bridge.tlog.TelemetryLog`'s ``record``), or None.
+        self.recorder: Callable[[bytes], None] | None = None
         self._clock = clock if clock is not None else time.monotonic
         self._peers: dict[tuple[int, int], PeerInfo] = {}
         self._pending: deque = deque()
@@ -205,31 +212,18 @@ class Link:
         self._parser.robust_parsing = True
         self._transport = self._open(serial_backend, udp_client_timeout_s, tcp_connect_retries,
                                      tcp_retry_delay_s)
+        # Only whole datagrams: a stream's frame may span reads, which pymavlink's buffer handles.
+        self._frames = (ContractFrameDecoder(config)
+                        if fast_decode and decode_records and self._transport.datagram else None)
         self.mav.file = self._transport
 
     # -- opening -------------------------------------------------------------------------------
     def _open(self, serial_backend: str, udp_timeout: float, retries: int, retry_delay: float):
-        address = self.address
-        common = dict(source_system=self.source_system, source_component=self.source_component)
-        if address.kind == "serial":
-            if serial_backend not in ("auto", "pyserial", "termios"):
-                raise ValueError(f"unknown serial backend {serial_backend!r}")
-            use_pyserial = serial_backend == "pyserial" or (serial_backend == "auto" and pyserial_available())
-            if use_pyserial:
-                if not pyserial_available():
-                    raise ValueError("serial_backend='pyserial' but pyserial is not installed")
-                connection = mavutil.mavlink_connection(address.device, baud=address.baud, **common)
-                return self._adopt(connection, PyserialTransport(connection))
-            return PosixSerialTransport(PosixSerialPort(address.device, address.baud))
-        if address.kind in ("udpin", "udpout"):
-            connection = mavutil.mavlink_connection(address.url, udp_timeout=udp_timeout, **common)
-            return self._adopt(connection, UdpTransport(connection))
-        if address.kind == "tcp":
-            connection = mavutil.mavlink_connection(address.url, retries=retries,
-                                                    reconnect_delay=retry_delay, **common)
-            return self._adopt(connection, TcpClientTransport(connection))
-        connection = mavutil.mavlink_connection(address.url, **common)
-        return self._adopt(connection, TcpServerTransport(connection))
+        connection, transport = open_transport(
+            self.address, source_system=self.source_system,
+            source_component=self.source_component, serial_backend=serial_backend,
+            udp_timeout=udp_timeout, retries=retries, retry_delay=retry_delay)
+        return transport if connection is None else self._adopt(connection, transport)
 
     def _adopt(self, connection, transport):
         """Point the mavutil connection at this link's dialect objects (for mavutil helpers)."""
@@ -312,6 +306,8 @@ class Link:
         if sent:
             self.counters.packets_sent += 1
             self.counters.bytes_sent += len(frame)
+            if self.recorder is not None:
+                self.recorder(frame)
         else:
             self.counters.send_failures += 1
         return sent
@@ -408,9 +404,37 @@ class Link:
                 self._rescans_left -= 1
                 self._rescan_after_false_start(bytes(message.data))
 
+    def _take_contract_frames(self, data: bytes) -> int:
+        """Records from the plain contract frames at the start of a datagram; returns where
+        the first other frame (or other bytes) begins (``len(data)`` when none)."""
+        frames = self._frames
+        counters = self.counters
+        recorder = self.recorder
+        offset = 0
+        while offset < len(data):
+            frame = frames.frame_at(data, offset)
+            if frame is None:
+                break
+            start = offset
+            offset, system, component, record = frame
+            counters.packets_received += 1
+            if recorder is not None:
+                recorder(data[start:offset])    # the onboard log, as _handle does
+            self._peer_heard(system, component)
+            counters.records_received += 1
+            self._pending.append(record)
+        return offset
+
     def _ingest(self, data: bytes) -> None:
         self.counters.bytes_received += len(data)
         self._rescans_left = MAX_RESCANS_PER_READ
+        if self._frames is not None and self._parser.signing.secret_key is None:
+            # The parser's buffer is empty between datagrams (see below), so the bytes after the
+            # plain contract frames go to it as if it had parsed those frames itself.
+            start = self._take_contract_frames(data)
+            if start == len(data):
+                return
+            data = data[start:]
         self._parse(data)
         parser = self._parser
         while self._transport.datagram and parser.buf_len() > 0:
@@ -437,6 +461,8 @@ class Link:
             self.counters.unknown_messages += 1
             return
         self.counters.packets_received += 1
+        if self.recorder is not None:
+            self.recorder(message.get_msgbuf())
         self._track_peer(message)
         if self.decode_records and is_contract_message(message):
             record = self.codec.decode(message)
@@ -448,17 +474,23 @@ class Link:
             return
         self._pending.append(message)
 
-    def _track_peer(self, message) -> None:
+    def _peer_heard(self, system_id: int, component_id: int) -> PeerInfo:
+        """Note a message from a peer; returns its record."""
         now = self._clock()
-        key = (message.get_srcSystem(), message.get_srcComponent())
+        key = (system_id, component_id)
         peer = self._peers.get(key)
         if peer is None:
-            peer = PeerInfo(system_id=key[0], component_id=key[1], first_seen_s=now, last_message_s=now)
+            peer = PeerInfo(system_id=system_id, component_id=component_id, first_seen_s=now,
+                            last_message_s=now)
             self._peers[key] = peer
         peer.last_message_s = now
         peer.messages += 1
+        return peer
+
+    def _track_peer(self, message) -> None:
+        peer = self._peer_heard(message.get_srcSystem(), message.get_srcComponent())
         if message.get_msgId() == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
-            peer.last_heartbeat_s = now
+            peer.last_heartbeat_s = peer.last_message_s
             peer.heartbeats += 1
             peer.mav_type = message.type
             peer.autopilot = message.autopilot

@@ -12,7 +12,9 @@ What a sailboat does with the supported items (the autopilot's guidance reads th
 | --- | --- | --- | --- |
 | ``NAV_WAYPOINT`` | 16 | param1 hold time (s), param2 acceptance radius (m, 0 = default), x, y | sail to the point |
 | ``NAV_LOITER_UNLIM`` | 17 | param3 radius (m, 0 = default; the sign, the direction, is ignored), x, y | keep within the radius of the point |
+| ``NAV_LOITER_TIME`` | 19 | param1 time (s, >= 0), param3 radius (m, 0 = default), x, y | sail to the point, loiter about it for the time, go on |
 | ``NAV_RETURN_TO_LAUNCH`` | 20 | none | sail home |
+| ``DO_JUMP`` | 177 | param1 target seq, param2 repeat count (-1 forever) | jump back to the target that many times |
 | ``DO_CHANGE_SPEED`` | 178 | param1 speed type (0 or 1, treated alike), param2 speed (m/s; -1 no change, -2 default) | set the speed reference u_d* |
 
 Frames: every global frame (0, 3, 5, 6, 10, 11) is accepted and treated alike, x and y being the
@@ -37,7 +39,7 @@ from typing import Iterable, Optional, Sequence
 from navlib.persistence import atomic_write_text, set_aside
 from .dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
     MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_RETURN_TO_LAUNCH,
-    MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_GLOBAL, MAV_FRAME_MISSION,
+    MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_NAV_LOITER_TIME, MAV_CMD_DO_JUMP, MAV_FRAME_GLOBAL, MAV_FRAME_MISSION,
     MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_GLOBAL_INT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     MAV_FRAME_GLOBAL_TERRAIN_ALT, MAV_FRAME_GLOBAL_TERRAIN_ALT_INT, MAV_MISSION_TYPE_MISSION,
     MAV_MISSION_TYPE_FENCE, MAV_MISSION_TYPE_RALLY, MAV_MISSION_TYPE_ALL,
@@ -82,9 +84,11 @@ GLOBAL_FRAMES = frozenset({
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAV_FRAME_GLOBAL_TERRAIN_ALT,
     MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
 #: Commands whose x, y are a position (validated as latitude and longitude).
-POSITIONAL_COMMANDS = frozenset({MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM})
+POSITIONAL_COMMANDS = frozenset({MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM,
+                                 MAV_CMD_NAV_LOITER_TIME})
 #: Commands without a position: accepted in a global frame or in MAV_FRAME_MISSION.
-NON_POSITIONAL_COMMANDS = frozenset({MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_DO_CHANGE_SPEED})
+NON_POSITIONAL_COMMANDS = frozenset({MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_DO_CHANGE_SPEED,
+                                     MAV_CMD_DO_JUMP})
 SUPPORTED_COMMANDS = POSITIONAL_COMMANDS | NON_POSITIONAL_COMMANDS
 
 #: DO_CHANGE_SPEED param1 values accepted: 0 airspeed, 1 ground speed (both are the boat's set
@@ -329,7 +333,10 @@ def validate_item(item: MissionItem, limits: MissionLimits = DEFAULT_LIMITS) -> 
     3. ``NAV_WAYPOINT``: hold time param1 finite and >= 0 else ``..._PARAM1``; acceptance
        radius param2 finite and >= 0 else ``..._PARAM2``; param3 (pass radius) and param4
        (yaw, NaN allowed) are unused;
-    4. ``NAV_LOITER_UNLIM``: radius param3 finite else ``..._PARAM3``;
+    4. ``NAV_LOITER_UNLIM``: radius param3 finite else ``..._PARAM3``; ``NAV_LOITER_TIME``: time
+       param1 finite and >= 0 else ``..._PARAM1``, radius param3 finite and >= 0 else
+       ``..._PARAM3``; ``DO_JUMP``: target param1 an integer 0-65535 else ``..._PARAM1``,
+       repeat param2 an integer >= -1 else ``..._PARAM2``;
     5. ``DO_CHANGE_SPEED``: speed type param1 in {0, 1} else ``..._PARAM1``; speed param2 in
        (0, max_speed_mps] or -1 (no change) or -2 (default) else ``..._PARAM2``; param3
        (throttle) is unused;
@@ -359,6 +366,21 @@ def validate_item(item: MissionItem, limits: MissionLimits = DEFAULT_LIMITS) -> 
         if not math.isfinite(item.param3):
             raise MissionItemError(MAV_MISSION_INVALID_PARAM3,
                                    f"loiter radius {item.param3} m must be finite")
+    elif item.command == MAV_CMD_NAV_LOITER_TIME:
+        if not (math.isfinite(item.param1) and item.param1 >= 0.0):
+            raise MissionItemError(MAV_MISSION_INVALID_PARAM1,
+                                   f"loiter time {item.param1} s must be finite and >= 0")
+        if not (math.isfinite(item.param3) and item.param3 >= 0.0):
+            raise MissionItemError(MAV_MISSION_INVALID_PARAM3,
+                                   f"loiter radius {item.param3} m must be finite and >= 0")
+    elif item.command == MAV_CMD_DO_JUMP:
+        target, repeat = item.param1, item.param2
+        if not (math.isfinite(target) and target == int(target) and 0 <= target <= UINT16_MAX):
+            raise MissionItemError(MAV_MISSION_INVALID_PARAM1,
+                                   f"jump target {target} must be an item number")
+        if not (math.isfinite(repeat) and repeat == int(repeat) and repeat >= -1):
+            raise MissionItemError(MAV_MISSION_INVALID_PARAM2,
+                                   f"jump repeat count {repeat} must be an integer >= -1")
     elif item.command == MAV_CMD_DO_CHANGE_SPEED:
         if item.param1 not in SPEED_TYPES:
             raise MissionItemError(MAV_MISSION_INVALID_PARAM1,

@@ -1,21 +1,28 @@
-"""Transports of a :class:`mavlink_bridge.links.Link`: read, write, fileno and close over the
-pymavlink connection objects (UDP, TCP client and server, serial through pyserial or
-:class:`mavlink_bridge.posix_serial.PosixSerialPort`)."""
+"""Transports of a :class:`mavlink_bridge.links.Link`: read, write, fileno and close over a
+plain UDP socket (:class:`UdpTransport`) and over the pymavlink connection objects (TCP client
+and server, serial through pyserial) or :class:`mavlink_bridge.posix_serial.PosixSerialPort`.
+
+UDP does not go through ``pymavlink.mavutil``: importing that module also imports numpy and two
+complete "all" dialects (about 40 MB of a process's memory, docs/performance.md#footprint), which
+the autopilot on a small companion computer cannot spare. :class:`UdpTransport` keeps the
+behaviour of ``mavutil.mavudp`` that links rely on (listed in its docstring).
+"""
 from __future__ import annotations
 
 import contextlib
-import os
+import errno
 import select
 import socket
 import time
 
-# MAVLink 2 before pymavlink's mavutil is imported (it reads MAVLINK20 once, at import).
-os.environ["MAVLINK20"] = "1"
+from .link_urls import STREAM_WRITE_TIMEOUT_S
+from .posix_serial import PosixSerialPort
 
-from pymavlink import mavutil  # noqa: E402
-
-from .link_urls import STREAM_WRITE_TIMEOUT_S  # noqa: E402
-from .posix_serial import PosixSerialPort  # noqa: E402
+#: The largest datagram read at once (the UDP limit), bytes.
+UDP_MAX_DATAGRAM = 65535
+#: Errors of a non-blocking ``recvfrom`` that mean "nothing to read" (ECONNREFUSED: an ICMP
+#: port-unreachable from an earlier send to a peer not listening yet).
+_NOTHING_TO_READ = (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -38,39 +45,91 @@ def _send_all(sock: socket.socket, data: bytes, timeout_s: float) -> bool:
 
 
 class UdpTransport:
+    """A non-blocking UDP socket with ``mavutil.mavudp``'s conventions.
+
+    ``udpin`` (``listen=True``) binds HOST:PORT (``SO_REUSEADDR``) and sends every frame to every
+    address heard from; with ``client_timeout_s`` > 0, addresses silent for longer are dropped
+    when there are others, one always kept. ``udpout`` sends to HOST:PORT (the name resolved
+    once, at the first send that can) from an ephemeral port. A failed send is not an error (the frame is lost, as on the
+    air); a read returns ``b""`` when nothing is waiting.
+
+    Parameters
+    ----------
+    host : str
+    port : int
+    listen : bool
+        True for ``udpin``, False for ``udpout``.
+    client_timeout_s : float
+        ``udpin``: forget a client silent for this long, s (0 = never).
+    """
+
     datagram = True
 
-    def __init__(self, connection: mavutil.mavudp) -> None:
-        self.connection = connection
+    def __init__(self, host: str, port: int, listen: bool, client_timeout_s: float = 0.0) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            if listen:
+                self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                self.sock.bind((host, int(port)))
+            self.sock.setblocking(False)
+        except OSError:
+            self.sock.close()
+            raise
+        self.listen = listen
+        self.host, self.port = host, int(port)
+        self.destination = None         # udpout: (address, port), the name resolved once
+        self.client_timeout_s = client_timeout_s
+        #: udpin: client address -> wall time last heard from, s.
+        self.clients: dict = {}
 
     def read(self) -> bytes:
-        data = self.connection.recv()
-        return bytes(data) if data else b""
+        try:
+            data, address = self.sock.recvfrom(UDP_MAX_DATAGRAM)
+        except OSError as error:
+            if error.errno in _NOTHING_TO_READ:
+                return b""
+            raise
+        if self.listen:
+            self.clients[address] = time.time()
+        return data
 
     def write(self, data: bytes) -> bool:
-        connection = self.connection
-        if connection.udp_server and not connection.clients:
+        if not self.listen:
+            with contextlib.suppress(OSError):   # includes a name that does not resolve (yet)
+                if self.destination is None:
+                    self.destination = (socket.gethostbyname(self.host), self.port)
+                self.sock.sendto(data, self.destination)
+            return True
+        clients = self.clients
+        if not clients:
             return False  # udpin: nobody has been heard from yet, so nowhere to send.
-        connection.write(data)
+        timeout = self.client_timeout_s
+        now = time.time() if timeout > 0.0 and len(clients) > 1 else 0.0
+        for address, heard in list(clients.items()):
+            if now and heard + timeout <= now and len(clients) > 1:
+                del clients[address]            # silent too long; at least one client is kept
+                continue
+            with contextlib.suppress(OSError):
+                self.sock.sendto(data, address)
         return True
 
     def fileno(self) -> int | None:
-        return self.connection.port.fileno()
+        return self.sock.fileno()
 
     def has_peer(self) -> bool:
-        return not self.connection.udp_server or bool(self.connection.clients)
+        return not self.listen or bool(self.clients)
 
     def local_address(self):
-        return self.connection.port.getsockname()
+        return self.sock.getsockname()
 
     def close(self) -> None:
-        self.connection.close()
+        self.sock.close()
 
 
 class TcpClientTransport:
     datagram = False
 
-    def __init__(self, connection: mavutil.mavtcp) -> None:
+    def __init__(self, connection) -> None:
         self.connection = connection
         self.peer_closed = False
 
@@ -125,7 +184,7 @@ class TcpServerTransport:
 
     datagram = False
 
-    def __init__(self, connection: mavutil.mavtcpin) -> None:
+    def __init__(self, connection) -> None:
         self.connection = connection
         self.accepted_clients = 0
 
@@ -145,7 +204,7 @@ class TcpServerTransport:
                 return b""
             client.setblocking(False)
             client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            mavutil.set_close_on_exec(client.fileno())
+            client.set_inheritable(False)
             connection.port = client
             connection.fd = client.fileno()
             self.accepted_clients += 1
@@ -188,7 +247,7 @@ class TcpServerTransport:
 class PyserialTransport:
     datagram = False
 
-    def __init__(self, connection: mavutil.mavserial) -> None:
+    def __init__(self, connection) -> None:
         self.connection = connection
 
     def read(self) -> bytes:
@@ -233,6 +292,51 @@ class PosixSerialTransport:
 
     def close(self) -> None:
         self.port.close()
+
+
+def open_transport(address, *, source_system: int = 255, source_component: int = 0,
+                   serial_backend: str = "auto", udp_timeout: float = 0.0, retries: int = 3,
+                   retry_delay: float = 0.2):
+    """Open the transport of a parsed link URL (``link_urls.LinkAddress``).
+
+    Returns
+    -------
+    (connection, transport)
+        The pymavlink connection underneath (None for UDP and the termios serial port) and the
+        transport; ``source_system`` and ``source_component`` only matter to pymavlink's own
+        helpers on the connection. The transports carry bytes, so NMEA uses them too.
+
+    Raises
+    ------
+    ValueError
+        For an unknown or unavailable serial backend.
+    OSError
+        If the transport cannot be opened.
+    """
+    if address.kind in ("udpin", "udpout"):
+        # A plain socket: no pymavlink.mavutil (and hence no numpy) in the process.
+        return None, UdpTransport(address.host, address.port, address.kind == "udpin", udp_timeout)
+    if address.kind == "serial":
+        if serial_backend not in ("auto", "pyserial", "termios"):
+            raise ValueError(f"unknown serial backend {serial_backend!r}")
+        use_pyserial = serial_backend == "pyserial" or (serial_backend == "auto"
+                                                        and pyserial_available())
+        if not use_pyserial:
+            return None, PosixSerialTransport(PosixSerialPort(address.device, address.baud))
+        if not pyserial_available():
+            raise ValueError("serial_backend='pyserial' but pyserial is not installed")
+    from pymavlink import mavutil    # TCP and pyserial only (see the module docstring)
+
+    common = dict(source_system=source_system, source_component=source_component)
+    if address.kind == "serial":
+        connection = mavutil.mavlink_connection(address.device, baud=address.baud, **common)
+        return connection, PyserialTransport(connection)
+    if address.kind == "tcp":
+        connection = mavutil.mavlink_connection(address.url, retries=retries,
+                                                reconnect_delay=retry_delay, **common)
+        return connection, TcpClientTransport(connection)
+    connection = mavutil.mavlink_connection(address.url, **common)
+    return connection, TcpServerTransport(connection)
 
 
 def pyserial_available() -> bool:

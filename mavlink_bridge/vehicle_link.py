@@ -328,6 +328,17 @@ _DECODERS: dict[int, Callable[[object, VehicleLinkConfig], VehicleRecord]] = {
 CONTRACT_MESSAGE_IDS = frozenset(_DECODERS)
 """MAVLink message ids that decode to records: 30, 93, 232, 375, 58700, 58701."""
 
+#: What a decoder raises on malformed content besides InvalidRecordError (a missing or
+#: mistyped field); :func:`decode_or_raise` turns these into InvalidRecordError.
+DECODE_ERRORS = (AttributeError, TypeError, ValueError, IndexError, OverflowError)
+
+
+def contract_decoders() -> dict:
+    """MAVLink message id -> its decoder ``(message, config) -> record`` (raising on invalid
+    content), for :mod:`mavlink_bridge.contract_frames`, which decodes frames without
+    pymavlink's message objects."""
+    return dict(_DECODERS)
+
 
 def is_contract_message(message) -> bool:
     """Return True if ``message`` (a pymavlink message) is one that decodes to a record."""
@@ -354,7 +365,7 @@ def decode_or_raise(message, config: VehicleLinkConfig = DEFAULT_CONFIG) -> Vehi
         return decoder(message, config)
     except InvalidRecordError:
         raise
-    except (AttributeError, TypeError, ValueError, IndexError, OverflowError) as error:
+    except DECODE_ERRORS as error:
         raise InvalidRecordError(f"malformed {message.get_type()}: {error}") from None
 
 

@@ -65,6 +65,8 @@ JSON_PORT = 9002
 #: (1200 Hz unless set) is not used: at 1200 Hz the exchange, not the physics, would set the
 #: speed (1.4x real time measured).
 FRAME_RATE_HZ = 50.0
+#: The longest a receive waits before the loop looks at its stop flag again, s.
+RECEIVE_TIMEOUT_S = 0.2
 #: Standard gravity, m/s^2 (the specific force at rest is (0, 0, -G)).
 GRAVITY = 9.80665
 #: ArduPilot's servo output functions the backend reads: ground steering (the rudder) and the
@@ -217,15 +219,20 @@ def state_record(*args) -> dict:
     }
 
 
-_LINE = ('\n{"timestamp":%r,"imu":{"gyro":[%r,%r,%r],"accel_body":[%r,%r,%r]},'
-         '"position":[%r,%r,%r],"velocity":[%r,%r,%r],"attitude":[%r,%r,%r],'
-         '"windvane":{"direction":%r,"speed":%r}}\n')
+#: The state line's format. The timestamp is written exactly (``%r``: the frame times must
+#: difference to exactly 1 / SIM_RATE_HZ); every other value with 10 significant digits
+#: (``%.10g``, 1e-10 relative: far below any sensor's noise and ArduPilot's float32 IMU), which
+#: formats in a third of the time of the shortest exact form.
+_LINE = ('\n{"timestamp":%r,"imu":{"gyro":[%.10g,%.10g,%.10g],"accel_body":[%.10g,%.10g,%.10g]},'
+         '"position":[%.10g,%.10g,%.10g],"velocity":[%.10g,%.10g,%.10g],'
+         '"attitude":[%.10g,%.10g,%.10g],"windvane":{"direction":%.10g,"speed":%.10g}}\n')
 
 
 def encode_line(record: dict) -> bytes:
     """A state record as ArduPilot reads it: compact JSON (no spaces; ArduPilot's parser does
     not accept a space after a colon), preceded and followed by a newline. Formatted directly
-    (the same text as ``json.dumps(record, separators=(",", ":"))``, in a third of the time).
+    (the layout of ``json.dumps(record, separators=(",", ":"))``; the timestamp exact, every
+    other number to 10 significant digits, see ``_LINE``), in a tenth of ``json.dumps``' time.
 
     Raises
     ------
@@ -454,15 +461,16 @@ class JsonBackend:
         self.say(f"ArduPilot JSON backend on udp 127.0.0.1:{self.port}: waiting for ArduPilot "
                  f"(--model JSON:127.0.0.1)")
         sock = self.sock
-        sock.settimeout(0.2)
+        # One blocking receive per frame, one system call: the wait is bounded by the kernel
+        # (SO_RCVTIMEO), not by Python's socket timeout, which polls before every receive.
+        sock.settimeout(None)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO,
+                        struct.pack("ll", 0, int(RECEIVE_TIMEOUT_S * 1e6)))
         try:
             while not self._finished():
-                # One blocking receive per frame: the lockstep's cost is the round trip.
                 try:
                     data, addr = sock.recvfrom(512)
-                except socket.timeout:
-                    continue
-                except InterruptedError:
+                except (BlockingIOError, InterruptedError):   # nothing for RECEIVE_TIMEOUT_S
                     continue
                 if self._wall_start is None:
                     self._wall_start = time.monotonic()

@@ -23,7 +23,7 @@ This is the only module of ``sitl/`` that imports ``mavlink_bridge``.
 from __future__ import annotations
 
 import argparse
-import collections
+import datetime
 import json
 import math
 import os
@@ -33,8 +33,11 @@ import sys
 import time
 
 from mavlink_bridge import links as mlinks
+from mavlink_bridge import nmea_encode
 from mavlink_bridge import vehicle_link as vl
+from mavlink_bridge.nmea_link import NmeaOutput
 from sitl.sensors import SENSOR_NAMES, AhrsMeasurement, AnemometerMeasurement, GpsMeasurement
+from sitl.latency_stats import LatencyStats  # noqa: F401 (re-exported)
 from sitl.simulation import Simulation
 from sitl.truth_log import TRUTH_COLUMNS, open_truth_log, truth_row  # noqa: F401 (re-exported)
 from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
@@ -71,73 +74,6 @@ def feedback_record(sim: Simulation) -> vl.ActuatorFeedbackRecord:
     """Actual servo angles after the lag, and the boom angle, at the simulation's current time."""
     return vl.ActuatorFeedbackRecord(sim.time_s, sim.rudder.angle, sim.sail.angle,
                                      sim.apparent_wind.sail_angle)
-
-
-#: Lockstep latencies kept one by one: those of the first and of the most recent frames.
-LATENCY_WINDOW = 3000
-#: The whole run's latencies go to a histogram of fixed size: bins 1 % wide (ratio 1.01) from
-#: 1 us to 100 s, so that memory does not grow with the run and percentiles are within 1 %.
-LATENCY_BIN_MIN_S = 1e-6
-LATENCY_BIN_RATIO = 1.01
-LATENCY_BINS = int(math.ceil(math.log(1e8) / math.log(LATENCY_BIN_RATIO))) + 1
-
-
-class LatencyStats:
-    """Lockstep latency (frame end sent -> its command received) in fixed memory: count and
-    maximum, a log-spaced histogram for the whole run's percentiles, and the first and the most
-    recent ``window`` values for the timing at the start and at the end of a run."""
-
-    def __init__(self, window=LATENCY_WINDOW):
-        self.count = 0
-        self.max_s = 0.0
-        self.bins = [0] * LATENCY_BINS
-        self.first = []
-        self.recent = collections.deque(maxlen=int(window))
-        self._log_ratio = math.log(LATENCY_BIN_RATIO)
-
-    def add(self, latency_s):
-        latency_s = max(0.0, float(latency_s))
-        self.count += 1
-        self.max_s = max(self.max_s, latency_s)
-        if latency_s <= LATENCY_BIN_MIN_S:
-            k = 0
-        else:
-            k = min(LATENCY_BINS - 1,
-                    1 + int(math.log(latency_s / LATENCY_BIN_MIN_S) / self._log_ratio))
-        self.bins[k] += 1
-        if len(self.first) < self.recent.maxlen:
-            self.first.append(latency_s)
-        self.recent.append(latency_s)
-
-    def percentile(self, q):
-        """The whole run's ``q`` quantile (0-1), s: the geometric centre of its bin."""
-        rank = min(self.count - 1, int(q * self.count))
-        seen = 0
-        for k, n in enumerate(self.bins):
-            seen += n
-            if seen > rank:
-                if k == 0:
-                    return LATENCY_BIN_MIN_S
-                return LATENCY_BIN_MIN_S * LATENCY_BIN_RATIO ** (k - 0.5)
-        return self.max_s
-
-    @staticmethod
-    def _window(values):
-        v = sorted(values)
-        return {"frames": len(v), "latency_p50_ms": 1000 * v[len(v) // 2],
-                "latency_p99_ms": 1000 * v[min(len(v) - 1, int(0.99 * len(v)))],
-                "latency_max_ms": 1000 * v[-1]}
-
-    def summary(self):
-        """``latency_p50_ms``, ``latency_p99_ms`` (whole run, within 1 %), ``latency_max_ms``,
-        and ``start`` / ``end``: the same over the first and the most recent frames. Empty
-        before the first value."""
-        if not self.count:
-            return {}
-        return {"latency_p50_ms": 1000 * self.percentile(0.5),
-                "latency_p99_ms": 1000 * self.percentile(0.99),
-                "latency_max_ms": 1000 * self.max_s,
-                "start": self._window(self.first), "end": self._window(self.recent)}
 
 
 class OutageSchedule:
@@ -245,11 +181,15 @@ class SitlProcess:
     outages : OutageSchedule or None
         Sensor outages at simulation times (``--outage``); while one is on, the heartbeat
         reports ``MAV_STATE_CRITICAL``, as the contract asks of a board with a failed sensor.
+    nmea : mavlink_bridge.nmea_link.NmeaOutput or None
+        Also send every measurement as NMEA 0183 sentences here (``--nmea-out``), before the
+        frame's end marker, so an NMEA receiver has the frame's samples when the frame ends.
     """
 
     def __init__(self, sim, link, control_rate_hz=10.0, mode="realtime", speedup=1.0,
                  max_time_s=None, truth_path=None, frame_timeout_s=vl.LOCKSTEP_FRAME_TIMEOUT_S,
-                 exit_on_loss_s=None, log=sys.stderr, stats_path=None, outages=None):
+                 exit_on_loss_s=None, log=sys.stderr, stats_path=None, outages=None,
+                 nmea=None):
         self.sim = sim
         self.link = link
         self.mode = mode
@@ -265,6 +205,9 @@ class SitlProcess:
         self.log = log
         self.stats_path = stats_path
         self.outages = outages if outages is not None else OutageSchedule()
+        self.nmea = nmea
+        # NMEA's UTC: the wall clock at start plus the simulation time (chart plotters show it).
+        self.nmea_utc_start = datetime.datetime.now(datetime.timezone.utc)
         self.frame = 0
         self.stop_requested = False
         self.missed_frames = 0
@@ -318,7 +261,11 @@ class SitlProcess:
 
     def _send_measurements(self, measurements):
         for m in measurements:
-            self.link.send(measurement_to_record(m))
+            rec = measurement_to_record(m)
+            self.link.send(rec)
+            if self.nmea is not None:
+                # The same sample as NMEA 0183 instruments say it, one datagram per sample.
+                self.nmea.send(nmea_encode.sentences(rec, self.nmea_utc_start))
 
     def _sample(self):
         """The measurements due now, after switching the sensors to their outage state."""
@@ -466,6 +413,9 @@ class SitlProcess:
                # What the vehicle link received and dropped (garbage, bad CRC, invalid content).
                "link": self.link.counters.as_dict(),
                "link_rejected": dict(self.link.codec.rejected)}
+        if self.nmea is not None:
+            out["nmea"] = {"url": self.nmea.url, "sentences_sent": self.nmea.sent,
+                           "send_failures": self.nmea.failed}
         if self._wall_start is not None:
             wall = time.monotonic() - self._wall_start
             out["wall_time_s"] = wall
@@ -482,6 +432,8 @@ class SitlProcess:
             self._truth_fh.close()
             self._truth_fh = None
         self.link.close()
+        if self.nmea is not None:
+            self.nmea.close()
 
 
 def _pair(text, what):
@@ -545,6 +497,10 @@ def build_parser():
     ap.add_argument("--outage", action="append", default=[], metavar="SENSOR:START_S:DURATION_S",
                     help="fault injection: silence SENSOR (gps, ahrs, anemometer) from simulation "
                          "time START_S for DURATION_S seconds (repeatable)")
+    ap.add_argument("--nmea-out", default=None, metavar="URL",
+                    help="also send the sensors as NMEA 0183 (RMC, GGA, VTG, HDT, XDR, ROT, MWV, "
+                         "VWR): udp:HOST:PORT, tcpin:HOST:PORT (serve a chart plotter on "
+                         "10110), tcp:HOST:PORT or a serial port /dev/ttyX,BAUD")
     from sitl.ardupilot_json import add_arguments
     add_arguments(ap)
     return ap
@@ -616,13 +572,14 @@ def main(argv=None) -> int:
         outages = OutageSchedule([OutageSchedule.parse(o) for o in args.outage])
         link = mlinks.Link(url, sysid, mlinks.BOARD_COMPONENT_ID, decode_records=True,
                            udp_client_timeout_s=FORGET_PEER_S)
+        nmea = NmeaOutput(args.nmea_out) if args.nmea_out else None
     except (ValueError, OSError) as exc:
         print(f"sitl: error: {exc}", file=sys.stderr)
         return 2
     mode = "lockstep" if args.lockstep else ("speedup" if args.speedup else "realtime")
     proc = SitlProcess(sim, link, rate, mode, args.speedup or 1.0, max_time, args.truth,
                        args.frame_timeout, args.exit_on_loss, stats_path=args.stats,
-                       outages=outages)
+                       outages=outages, nmea=nmea)
 
     def _stop(signum, frame):
         proc.stop_requested = True

@@ -243,8 +243,13 @@ def test_encode_line_is_compact_json_of_the_record():
     from sitl.ardupilot_json import encode_line, state_record
     rec = state_record(12.5, 1.0, -2.0, 0.1, -3.0, 0.5, 4.0, 0.01, -0.02, 0.3, -0.4, 1.2, 7.5)
     line = encode_line(rec)
-    assert line == b"\n" + json.dumps(rec, separators=(",", ":")).encode() + b"\n"
-    assert strict_json(line) == rec
+    back = strict_json(line)            # compact, newline-framed, no duplicates, finite
+    assert list(back) == list(rec) and back["timestamp"] == rec["timestamp"]   # order; exact
+
+    def flat(r):
+        return [*r["imu"]["gyro"], *r["imu"]["accel_body"], *r["position"], *r["velocity"],
+                *r["attitude"], r["windvane"]["direction"], r["windvane"]["speed"]]
+    assert flat(back) == pytest.approx(flat(rec), rel=1e-9, abs=1e-12)      # 10 digits
     with pytest.raises(ValueError):
         encode_line(state_record(math.nan, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0))
 
@@ -261,26 +266,33 @@ def _ardurover():
 SMALL_RECTANGLE = os.path.join(os.path.dirname(__file__), "data", "ardupilot_rectangle.yaml")
 
 
-def test_rectangle_completes_under_ardupilot(tmp_path):
-    """ArduPilot Rover sails the (quarter-size) rectangle through the two processes: mission
-    upload, arm, AUTO, every waypoint, scored from the truth log like the other controllers."""
+def _sail_rectangle(path, tmp_path, wall_timeout_s):
+    """ArduPilot sails a rectangle scenario to its last waypoint, every leg in its wind zone,
+    scored from the truth log; returns the summary."""
     _ardurover()
     from tools.ardupilot import run_ardupilot
     from tools.scenario import load_scenario
 
-    res = run_ardupilot(load_scenario(SMALL_RECTANGLE), "ardupilot",
-                        json_path=str(tmp_path / "rect.json"), wall_timeout_s=120)
+    res = run_ardupilot(load_scenario(path), "ardupilot", json_path=str(tmp_path / "rect.json"),
+                        wall_timeout_s=wall_timeout_s)
     assert res["mission_complete"], (res["sim_time_s"], res["waypoints_reached"],
                                      res["ardupilot"]["status_texts"][-10:])
     assert res["waypoints_reached"] == [1, 2, 3, 4]
     assert res["waypoint_times_s"] == sorted(res["waypoint_times_s"])
-    assert 0 < res["travel_time_s"] < 900
     assert [leg["from"] for leg in res["legs"]] == [0, 1, 2, 3]
     zones = [max(leg["mode_fraction"], key=leg["mode_fraction"].get) for leg in res["legs"]]
     assert zones == ["crosswind", "downwind", "crosswind", "upwind"]
     assert res["legs"][3]["tacks"] >= 1                        # beat up the upwind leg
     assert res["processes"]["sitl_stats"]["restarts"] == 0
     assert res["processes"]["sitl_stats"]["bad_packets"] == 0
+    return res
+
+
+def test_rectangle_completes_under_ardupilot(tmp_path):
+    """ArduPilot Rover sails the (quarter-size) rectangle through the two processes: mission
+    upload, arm, AUTO, every waypoint, scored from the truth log like the other controllers."""
+    res = _sail_rectangle(SMALL_RECTANGLE, tmp_path, wall_timeout_s=120)
+    assert 0 < res["travel_time_s"] < 900
     assert res["max_heel_deg"] < 40
     assert (tmp_path / "rect.csv").exists()
     texts = " ".join(t["text"] for t in res["ardupilot"]["status_texts"])
@@ -289,6 +301,19 @@ def test_rectangle_completes_under_ardupilot(tmp_path):
     for field in ("timestamp", "gyro", "accel_body", "position", "attitude", "velocity",
                   "windvane: direction", "windvane: speed"):
         assert field in out, f"ArduPilot did not read {field!r} from the JSON lines"
+
+
+FULL_RECTANGLE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                              "missions", "paper_rectangle.yaml")
+
+
+def test_full_rectangle_completes_under_ardupilot(tmp_path):
+    """The paper's full-size rectangle (600 m and 1800 m legs, the paper's gusts and sea state)
+    sailed by ArduPilot through the two processes, to the last waypoint: 1,398 simulated
+    seconds (22 tacks up the last leg). At the lockstep's 40-60x that is 25-35 s of sailing
+    plus about 15 s of start-up and arming on an idle 2-core machine; at a load average of 13
+    it took 570 s, hence the generous wall limit (the result, not the speed, is checked)."""
+    _sail_rectangle(FULL_RECTANGLE, tmp_path, wall_timeout_s=900)
 
 
 def test_resends_and_restart_with_real_ardurover(tmp_path, processes):

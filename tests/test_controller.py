@@ -560,3 +560,19 @@ def test_adaptive_gain_tracks_the_plants_inverse_sail_gain_from_6_to_14_mps():
     true_6, true_14 = results[6.0][2], results[14.0][2]
     assert est_14 < 0.6 * est_6
     assert (est_14 / est_6) == pytest.approx(true_14 / true_6, rel=0.3)
+
+
+def test_paper_controller_eases_ahead_of_a_bear_away_only_near_the_heel_limit():
+    # Close-hauled on port (true wind from -50 deg, apparent -30 deg), asked to bear away 20 deg:
+    # near SAIL_HEEL_MAX (18 deg of heel against 20) the boom is set 20 deg further out at once;
+    # upright (5 deg) or asked to luff up, the sheet is the same as holding the course.
+    def sheet(heel_deg, heading_ref_deg):
+        c = PaperController()
+        nav = make_nav(apparent_wind_angle=-30.0 * DEG, true_wind_from=-50.0 * DEG,
+                       heel=heel_deg * DEG)
+        return c.step(nav, make_guidance(heading_ref=heading_ref_deg * DEG), 0.1).sheet
+
+    assert sheet(18.0, 20.0) - sheet(18.0, 0.0) == pytest.approx(20.0 * DEG, abs=1e-9)
+    assert sheet(18.0, 60.0) - sheet(18.0, 0.0) == pytest.approx(30.0 * DEG, abs=1e-9)  # at most
+    assert sheet(5.0, 20.0) == pytest.approx(sheet(5.0, 0.0), abs=1e-12)
+    assert sheet(18.0, -10.0) == pytest.approx(sheet(18.0, 0.0), abs=1e-12)   # luffing up

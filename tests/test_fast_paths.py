@@ -2,6 +2,8 @@
 
 - ``vehicle_link.quantise`` (wire values without bytes) against ``quantise_wire`` (pack, parse,
   decode), on random and edge-case records of every type;
+- the contract-frame decoder of a link against pymavlink's parser, on random, invalid and
+  malformed datagrams over real UDP sockets; the autopilot's imports (its footprint);
 - the plant's cheap apparent wind against ``YachtPlant.outputs``;
 - the simulation's lazily computed outputs against an eager computation.
 """
@@ -97,3 +99,158 @@ def test_pack_gives_pymavlink_s_bytes():
     assert vl.pack_message(zeros, mav) == zeros.pack(mav)      # all-zero payload: one byte kept
     text = mavlink.MAVLink_statustext_message(6, b"hello", 0, 0)
     assert vl.pack_message(text, mav) == text.pack(mav)        # text fields: pymavlink's path
+
+
+# ---------------------------------------------------------------------------------------------
+# The contract-frame decoder against pymavlink's parser, over real UDP sockets
+# ---------------------------------------------------------------------------------------------
+def _v1_frame(message, mav):
+    """A MAVLink 1 frame of a message (ids below 256), which pymavlink's parser also reads."""
+    from mavlink_bridge.dialect import sailboat as mavlink
+
+    payload = message.pack(mav)[10:-2]
+    header = bytes((254, len(payload), mav.seq, mav.srcSystem, mav.srcComponent, message.id))
+    crc = mavlink.x25crc(header[1:] + payload)
+    crc.accumulate(bytes((message.crc_extra,)))
+    return header + payload + crc.crc.to_bytes(2, "little")
+
+
+def _reframe(frame, payload, incompat=0):
+    """A MAVLink 2 frame with another payload (and incompat flags), its CRC made good."""
+    from mavlink_bridge.dialect import sailboat as mavlink
+
+    msg_id = frame[7] | frame[8] << 8 | frame[9] << 16
+    header = bytes((253, len(payload), incompat)) + frame[3:10]
+    crc = mavlink.x25crc(header[1:] + payload)
+    crc.accumulate(bytes((mavlink.mavlink_map[msg_id].crc_extra,)))
+    return header + payload + crc.crc.to_bytes(2, "little")
+
+
+def _invalid_contract_messages(mavlink):
+    nan = float("nan")
+    yield mavlink.MAVLink_gps_input_message(1000, 0, 0, 0, 0, 3, 1, 2, 0, 1, 1, nan, 0.0, 0, 0,
+                                            1.0, 0, 8, 0)
+    yield mavlink.MAVLink_gps_input_message(1000, 0, 0xFF, 0, 0, 3, 1, 2, 0, 1, 1, 0.0, 0.0, 0,
+                                            0, 1.0, 0, 8, 0)
+    yield mavlink.MAVLink_attitude_message(100, nan, 0.0, 0.1, 0.0, 0.0, 0.0)
+    yield mavlink.MAVLink_hil_actuator_controls_message(1000, [3.0] + [0.0] * 15, 0, 1 << 8)
+    yield mavlink.MAVLink_actuator_output_status_message(1000, 1, [0.0] * 32)
+    yield mavlink.MAVLink_sailboat_apparent_wind_message(1000, -5.0, 0.0)
+    yield mavlink.MAVLink_heartbeat_message(11, 0, 0, 0, 4, 3)
+    yield mavlink.MAVLink_statustext_message(6, b"not a contract message", 0, 0)
+
+
+def _datagrams(rng, count):
+    """Datagrams of every kind: plain contract frames, frames of invalid content, other
+    messages, MAVLink 1, signed-flagged, corrupted, truncated, padded, concatenated, garbage."""
+    from mavlink_bridge.dialect import sailboat as mavlink
+
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=191)
+    records = list(_records(rng, 300))
+    v1_messages = [vl.encode(r) for r in records
+                   if type(r) in (vl.AttitudeRecord, vl.ActuatorCommandRecord)]
+    invalid = list(_invalid_contract_messages(mavlink))
+
+    def frame():
+        mav.seq = rng.randrange(256)
+        mav.srcSystem, mav.srcComponent = rng.choice([(1, 191), (2, 1), (255, 0)])
+        if rng.random() < 0.15:
+            return vl.pack_message(rng.choice(invalid), mav)
+        return vl.pack(rng.choice(records), mav)
+
+    for _ in range(count):
+        kind = rng.random()
+        f = frame()
+        if kind < 0.35:
+            yield f
+        elif kind < 0.45:
+            yield b"".join(frame() for _ in range(rng.randint(2, 5)))
+        elif kind < 0.55:                                    # one byte changed
+            i = rng.randrange(len(f))
+            yield f[:i] + bytes((f[i] ^ rng.randint(1, 255),)) + f[i + 1:]
+        elif kind < 0.62:                                    # cut short
+            yield f[:rng.randrange(1, len(f))] + (frame() if rng.random() < 0.5 else b"")
+        elif kind < 0.68:                                    # garbage before or after
+            junk = bytes(rng.randrange(256) for _ in range(rng.randint(1, 20)))
+            yield junk + f if rng.random() < 0.5 else f + junk
+        elif kind < 0.73:                                    # payload zero-filled or extended
+            payload = f[10:-2]
+            payload = (payload + bytes(rng.randint(1, 8)) if rng.random() < 0.5
+                       else payload + bytes(rng.randrange(256) for _ in range(rng.randint(1, 8))))
+            yield _reframe(f, payload)
+        elif kind < 0.76:                                    # truncated payload, CRC good
+            yield _reframe(f, f[10:10 + rng.randrange(0, len(f) - 12)])
+        elif kind < 0.79:                                    # signed flag (no signature)
+            yield _reframe(f, f[10:-2], incompat=1)
+        elif kind < 0.82:                                    # unknown incompat flag
+            yield _reframe(f, f[10:-2], incompat=2)
+        elif kind < 0.88:
+            mav.seq = rng.randrange(256)
+            yield _v1_frame(rng.choice(v1_messages), mav)
+        elif kind < 0.94:                                    # stray start markers
+            yield bytes((253, rng.randrange(256))) + f
+        else:
+            yield bytes(rng.randrange(256) for _ in range(rng.randint(1, 80)))
+
+
+def _received_as_values(items):
+    """Records as they are; pymavlink messages as (type, source ids, fields)."""
+    return [(item.get_type(), item.get_srcSystem(), item.get_srcComponent(), item.to_dict())
+            if hasattr(item, "get_type") else item for item in items]
+
+
+def test_contract_frames_decode_as_pymavlink_s_parser():
+    """Every datagram gives the same records, messages, counters, rejections and peers through
+    the contract-frame decoder as through pymavlink's parser alone."""
+    import socket
+
+    from mavlink_bridge.links import Link
+
+    rng = random.Random(23)
+    fast = Link("udpin:127.0.0.1:0", 1, 1, clock=lambda: 0.0)
+    reference = Link("udpin:127.0.0.1:0", 1, 1, clock=lambda: 0.0, fast_decode=False)
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        assert fast._frames is not None and reference._frames is None
+        sent = 0
+        for datagram in _datagrams(rng, 2500):
+            sent += len(datagram)
+            got = []
+            for link in (fast, reference):
+                sender.sendto(datagram, link.local_address)
+                items = []
+                while link.counters.bytes_received < sent:
+                    items += link.recv(timeout_s=2.0)
+                    assert link.counters.bytes_received <= sent
+                got.append(_received_as_values(items + link.recv()))
+            assert got[0] == got[1], datagram.hex()
+        for name in ("counters", "peers", "last_bad_reason"):
+            assert getattr(fast, name) == getattr(reference, name), name
+        assert fast.codec.rejected == reference.codec.rejected
+        assert fast.codec.last_rejection == reference.codec.last_rejection
+        # The mix exercised every path: records, rejections, bad packets, other messages.
+        counters = fast.counters
+        assert counters.records_received > 1000 and counters.discarded > 30
+        assert counters.bad_packets > 300 and counters.packets_received > counters.records_received
+        # ... and most records came through the contract-frame decoder, not pymavlink's parser.
+        assert (reference._parser.total_packets_received - fast._parser.total_packets_received
+                > 0.5 * counters.records_received)
+    finally:
+        sender.close()
+        fast.close()
+        reference.close()
+
+
+def test_the_autopilot_imports_no_numpy_and_no_mavutil():
+    """The autopilot's footprint (docs/performance.md#footprint): its process module and a real
+    UDP link load neither numpy, scipy, matplotlib nor pymavlink's mavutil (two more dialects)."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import autopilot.process, autopilot.__main__; "
+            "from mavlink_bridge.links import Link; Link('udpout:127.0.0.1:9', 1, 1).close(); "
+            "print(sorted(m for m in ('numpy', 'scipy', 'matplotlib', 'pymavlink.mavutil') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr

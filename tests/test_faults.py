@@ -582,7 +582,9 @@ def test_gps_outage_30s_mid_crosswind_leg_fails_safe_and_resumes(processes, tmp_
               sitl_extra=("--outage", f"gps:{GPS_OUTAGE_START_S}:{GPS_OUTAGE_S}"))
     complete = run.until_complete()
     gcs = run.gcs
-    t_fs = gcs.text_time("failsafe (gps)")
+    # The last "failsafe (gps)": the boot (disarmed, before the first fix) may say one too.
+    t_fs = max((t for t, _, text in gcs._statustexts(0.0) if "failsafe (gps)" in text),
+               default=None)
     t_clear = gcs.text_time("failsafe cleared", since=t_fs or 0.0)
     run.finish()
     fs0, fs1 = run.failsafe_window("gps", after=GPS_OUTAGE_START_S)

@@ -267,7 +267,7 @@ def mission_items(count=3):
     (1, 4, 5, Mode.RTL),                     # PX4 AUTO.RTL
     (1, (4 << 16) | (4 << 24), 0, Mode.AUTO),  # PX4 packed custom_mode
     (1, 1 << 16, 0, Mode.MANUAL),            # PX4 MANUAL, packed (sub-mode 0)
-    (1, 15, 0, None), (1, 1, 0, None), (1, 16, 0, None), (1, 2, 0, None), (1, 99, 0, None),
+    (1, 15, 0, Mode.GUIDED), (1, 1, 0, None), (1, 16, 0, None), (1, 2, 0, None), (1, 99, 0, None),
     (0, 10, 0, None), (192, 0, 0, None),     # no CUSTOM_MODE_ENABLED
     (1, 4, 2, None),                         # PX4 AUTO.TAKEOFF
     (1, 3, 1, None),                         # PX4 POSCTL
@@ -279,8 +279,9 @@ def test_decode_set_mode(base, custom, sub, expected):
     assert decode_set_mode(base, custom, sub) == expected
 
 
-def test_supported_modes_are_the_five_and_numbers_are_ardupilot_rover():
-    assert SUPPORTED_MODES == {Mode.MANUAL, Mode.HOLD, Mode.AUTO, Mode.LOITER, Mode.RTL}
+def test_supported_modes_are_the_six_and_numbers_are_ardupilot_rover():
+    assert SUPPORTED_MODES == {Mode.MANUAL, Mode.HOLD, Mode.AUTO, Mode.LOITER, Mode.RTL,
+                               Mode.GUIDED}
     assert (Mode.MANUAL, Mode.ACRO, Mode.STEERING, Mode.HOLD, Mode.LOITER, Mode.AUTO, Mode.RTL,
             Mode.SMART_RTL, Mode.GUIDED, Mode.INITIALISING) == (0, 1, 3, 4, 5, 10, 11, 12, 15, 16)
     rover = mavutil.mode_mapping_bynumber(mavlink.MAV_TYPE_SURFACE_BOAT)
@@ -355,7 +356,7 @@ def test_every_mode_change_path(harness_factory):
     assert [c[1] for c in v.called("request_mode")[-2:]] == [Mode.HOLD, Mode.AUTO]
 
     calls_before = len(v.calls)
-    client.command(176, 1, int(Mode.GUIDED))      # a Rover mode the boat does not have
+    client.command(176, 1, int(Mode.STEERING))    # a Rover mode the boat does not have
     client.command(176, 0, int(Mode.AUTO))        # no CUSTOM_MODE_ENABLED
     client.command(176, 1, math.nan)
     client.mav.set_mode_send(1, 1, 99)

@@ -506,7 +506,8 @@ def test_no_tack_through_the_wind_below_the_minimum_speed():
 def test_tack_speed_is_bounded_by_the_boats_own_speed():
     # In a sea the yacht sails below the calm-water polar: sailing steadily at 1.8 m/s, which is
     # below the polar's tack speed (2.44 m/s in 8.5 m/s of wind), it may still tack once its
-    # speed is TACK_SPD_STEADY (0.9) of its 30 s mean, and never below TACK_MIN_SPD.
+    # speed is TACK_SPD_STEADY (0.9) of its 30 s mean, and never below TACK_MIN_SPD. The mean
+    # starts from the polar's close-hauled speed: just after the start it does not tack yet.
     leg = math.atan2(900.0, 1800.0)
     wind_from = leg - math.pi / 2
     g = CompositeILOS(GuidanceParams())
@@ -515,6 +516,9 @@ def test_tack_speed_is_bounded_by_the_boats_own_speed():
     out = None
     for _ in range(5):
         out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=1.8, wind_from=wind_from), 0.1)
+    assert out.heading_ref == pytest.approx(wind_from - 55 * DEG, abs=1e-9)    # not yet
+    for _ in range(200):        # the mean comes down to 1.8 m/s: a tack after 143 s
+        out = g.update(nav(-100.0, 50.0, -90 * DEG, speed=1.8, wind_from=wind_from), 1.0)
     assert out.heading_ref == pytest.approx(wind_from + 45 * DEG, abs=1e-9)    # tacks
     g = CompositeILOS(GuidanceParams())
     g.set_path([(0.0, 0.0), (1800.0, 900.0)])
@@ -561,6 +565,40 @@ def test_maneuver_lead_flips_on_the_predicted_cross_track_error(kind):
     # moving away from the boundary (just after a flip) the prediction never flips back early
     out = g.update(nav(150.0, -d + 5.0, -cone, speed=speed, wind_from=wind_from), 30.0)
     assert out.tack_side == -1
+
+
+@pytest.mark.parametrize("lead_max", [15.0, 4.0])
+def test_maneuver_lead_is_learned_from_the_excursion_after_a_tack(lead_max):
+    # A tack triggered on a board crossing the path at 2.1 m/s; the boat goes on out for 6 s
+    # (12.7 m: 6 s of lead) before it comes back. The lead moves 3/4 of the way from TACK_LEAD
+    # (4 s) to 6 s, so the next trigger on that side comes 1.5 s x 2.1 m/s earlier; with
+    # TACK_LEAD_MAX = TACK_LEAD nothing is learned.
+    p = GuidanceParams(maneuver_lead_max=lead_max)
+    d, cone, speed = p.tack_distance, p.no_go_angle, 3.0
+    rate = speed * math.sin(cone)
+    g = CompositeILOS(p)
+    g.set_path([(0.0, 0.0), (10000.0, 0.0)])
+    g.update(nav(100.0, 20.0, -cone, speed=speed), 0.1)
+    y_trigger = -d + p.maneuver_lead_time * rate - 0.01
+    out = g.update(nav(150.0, y_trigger, -cone, speed=speed), 20.0)
+    assert event_names(out.events) == ("tack",)
+    y = y_trigger
+    for _ in range(60):                              # 6 s more on out at 2.1 m/s
+        y -= rate * 0.1
+        g.update(nav(160.0, y, -cone, speed=speed), 0.1)
+    for _ in range(30):                              # then back across the path
+        y += rate * 0.1
+        g.update(nav(170.0, y, cone, speed=speed), 0.1)
+    learned = p.maneuver_lead_time + 0.75 * ((y_trigger - (y_trigger - 6.0 * rate)) / rate
+                                              - p.maneuver_lead_time)
+    expected = min(learned, lead_max)
+    assert g._lead["upwind"] == pytest.approx(expected, rel=1e-6)
+    assert g._lead["downwind"] == p.maneuver_lead_time
+    # The next tack, from the zeta = -1 board crossing to +y: triggered expected * rate early.
+    out = g.update(nav(200.0, d - expected * rate - 0.02, cone, speed=speed), 20.0)
+    assert event_names(out.events) == ()
+    out = g.update(nav(200.0, d - expected * rate + 0.01, cone, speed=speed), 0.1)
+    assert event_names(out.events) == ("tack",)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -171,7 +171,12 @@ def test_serial_vehicle_link_over_pty(processes, tmp_path):
         processes("autopilot", _autopilot(f"{dev_ap},115200", tmp_path))
         sitl = processes("sitl", python_module("sitl", "--scenario", RECT, "--lockstep",
                                                "--vehicle", f"{dev_sitl},115200",
-                                               "--max-time", 30))
+                                               "--max-time", 30,
+                                               # What is tested is that every frame crosses the
+                                               # serial line; the default 1 s lockstep wait can
+                                               # elapse once on a loaded 2-core machine (seen in
+                                               # CI: 1 of 300 frames), which is a timing fact.
+                                               "--frame-timeout", 10))
         assert sitl.wait(90) == 0, sitl.output()
         assert "300 frames, 0 missed" in sitl.output(), sitl.output()
     finally:

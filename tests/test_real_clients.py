@@ -569,22 +569,27 @@ def test_mavsdk_mission_raw_upload_progress_telemetry(processes, tmp_path):
     assert r["final_mode"] == "HOLD"
     assert "mission complete" in ap.output()
 
-    # Telemetry: the boat sailed the first leg east (heading near 90 deg for a while) and
+    # Telemetry: the boat sailed the first leg east (heading near 90 deg from 200 m east on,
+    # within 15 m of the line: it joins it from 30 m north, heading 130-140 deg) and
     # finished within the acceptance radius (20 m) of W3, with slack for the 50 ms poll (1 s
     # of the boat's time at 20x, about 4 m) and the telemetry's latency.
-    # The closest sampled approach, not the position polled at the finish: on a loaded machine
+    # The closest approach, not the position polled at the finish alone: on a loaded machine
     # the poll lags by a second or more of wall time, 20 s of the boat's.
     w3_north, w3_east = 300.0, 600.0
     positions = [(s[1], s[2], s[3]) for s in r["samples"] if math.isfinite(s[1])]
     assert len(positions) >= 10
-    track = [geodetic_to_ned(lat, lon, HOME_LAT_DEG, HOME_LON_DEG) for lat, lon, _ in positions]
+    # The samples come every 0.5 s of wall time (10 s of the boat's); the position polled when
+    # MAVSDK reports the mission finished (at once, from MISSION_CURRENT's mission_state) is the
+    # one nearest the finish.
+    track = [geodetic_to_ned(lat, lon, HOME_LAT_DEG, HOME_LON_DEG)
+             for lat, lon, _ in positions + [tuple(r["at_finish"])]]
     closest = min(math.hypot(n - w3_north, e - w3_east) for n, e in track)
     assert closest < 35.0, closest
     # On the leg: within 15 m of its line (a sample 28 m off, 115 m along, was the boat still
     # turning onto it at 137 deg).
     east_leg = [h for lat, lon, h in positions
                 if abs(geodetic_to_ned(lat, lon, HOME_LAT_DEG, HOME_LON_DEG)[0]) < 15.0
-                and 100.0 < geodetic_to_ned(lat, lon, HOME_LAT_DEG, HOME_LON_DEG)[1] < 500.0]
+                and 200.0 < geodetic_to_ned(lat, lon, HOME_LAT_DEG, HOME_LON_DEG)[1] < 500.0]
     assert east_leg and all(60.0 < h < 120.0 for h in east_leg), east_leg
     assert all(0.0 <= h < 360.0 for _, _, h in positions)
 

@@ -114,8 +114,8 @@ def test_mavproxy_prearm_home_restart_and_new_launch_site(processes, consoles, t
     sitl.stop()
     from navlib.geodesy import ned_to_geodetic
     lat, lon = ned_to_geodetic(2000.0, 0.0, HOME_LAT_DEG, HOME_LON_DEG)
+    _sitl(processes, "sitl2", vport, "--home", f"{lat:.7f},{lon:.7f}")   # waits for it
     ap3 = _autopilot(processes, "autopilot3", state, vport, gport)
-    _sitl(processes, "sitl2", vport, "--home", f"{lat:.7f},{lon:.7f}")
     assert wait_for(lambda: "failsafe cleared" in ap3.output(), 30), ap3.output()
     homes = [line for line in ap3.output().splitlines() if "home set to" in line]
     assert homes, ap3.output()
@@ -130,21 +130,31 @@ def test_mavproxy_prearm_home_restart_and_new_launch_site(processes, consoles, t
     print(mp.transcript())
 
 
-def mavsdk_clear_session(port, plan_path, out_path):
-    """MAVSDK: is_armable, upload, clear_mission, download, start refused (JSON to out_path)."""
+def mavsdk_ground_station(port):
+    """A MAVSDK ground station listening on ``port``: (mavsdk, the first autopilot, its
+    Telemetry), after waiting up to 20 s for ``is_armable``; ``mavsdk.destroy()`` it after."""
     from mavsdk import ComponentType, Configuration, Mavsdk
-    from mavsdk.plugins.mission_raw.mission_raw import MissionRaw, MissionRawError
     from mavsdk.plugins.telemetry.telemetry import Telemetry
 
-    result = {}
     mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}")
+    system = mavsdk.first_autopilot(15.0)
+    telemetry = Telemetry(system)
+    end = time.monotonic() + 20.0
+    while time.monotonic() < end and not telemetry.health().is_armable:
+        time.sleep(0.2)
+    return mavsdk, system, telemetry
+
+
+def mavsdk_clear_session(port, plan_path, out_path):
+    """MAVSDK: is_armable, upload, clear_mission, download, start refused (JSON to out_path)."""
+    from mavsdk.plugins.mission_raw.mission_raw import MissionRaw, MissionRawError
+
+    result = {}
+    mavsdk = None
     try:
-        mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}")
-        system = mavsdk.first_autopilot(15.0)
-        mission, telemetry = MissionRaw(system), Telemetry(system)
-        end = time.monotonic() + 20.0
-        while time.monotonic() < end and not telemetry.health().is_armable:
-            time.sleep(0.2)
+        mavsdk, system, telemetry = mavsdk_ground_station(port)
+        mission = MissionRaw(system)
         result["is_armable"] = telemetry.health().is_armable
         items = mission.import_qgroundcontrol_mission(plan_path).mission_items
         mission.upload_mission(items)
@@ -163,7 +173,8 @@ def mavsdk_clear_session(port, plan_path, out_path):
     finally:
         with open(out_path, "w", encoding="utf-8") as fh:
             json.dump(result, fh)
-        mavsdk.destroy()
+        if mavsdk is not None:
+            mavsdk.destroy()
 
 
 def test_mavsdk_is_armable_and_clear_mission_leaves_nothing_to_sail(processes, tmp_path):

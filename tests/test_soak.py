@@ -8,20 +8,24 @@ from autopilot.process import LoopStats
 from sitl.process import LatencyStats
 from tools.bench import bench_soak
 
-#: Simulated length of the CI run, min (the benchmark's default is 4 h).
-SOAK_MINUTES = 20
+#: Simulated length of the CI run, min (the benchmark's default is 4 h), and its warm-up, s: the
+#: autopilot's memory settles in the first ~640 s (0.7 MB), which a 300 s warm-up extrapolated
+#: to 4 hours as 4.4-5.8 MB; after it the slope is flat (0.006 MB/h over an hour).
+SOAK_MINUTES = 30
+WARMUP_S = 900.0
 #: The issue's memory target for the 4-hour run, MB.
 TARGET_MB = 5.0
 #: The benchmark's run length the target applies to, h.
 TARGET_HOURS = 4.0
 
 
-def test_soak_20_simulated_minutes_memory_and_timing_bounded():
-    """20 simulated minutes in lockstep with gusts and waves: both processes' resident memory
+def test_soak_30_simulated_minutes_memory_and_timing_bounded():
+    """30 simulated minutes in lockstep with gusts and waves: both processes' resident memory
     grows by at most the 4-hour target, and its slope after the warm-up, extrapolated to 4
     hours, stays within it too; every frame answered; the loop's timing at the end close to
     that at the start."""
-    r = bench_soak(hours=SOAK_MINUTES / 60.0, sample_interval_s=0.2, progress=False)
+    r = bench_soak(hours=SOAK_MINUTES / 60.0, sample_interval_s=0.2, progress=False,
+                   warmup_s=WARMUP_S)
     projected = r["soak_rss_slope_mb_per_h"] * (TARGET_HOURS - r["soak_warmup_s"] / 3600.0)
     print(f"soak {SOAK_MINUTES} min simulated in {r['soak_wall_s']:.0f} s: RSS growth "
           f"{r['soak_rss_growth_mb']:.2f} MB (autopilot {r['soak_rss_growth_autopilot_mb']:.2f}, "

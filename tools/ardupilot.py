@@ -43,6 +43,7 @@ import time
 
 import yaml
 
+from tools.ardupilot_tables import comparison_markdown  # noqa: F401 (re-exported)
 from tools.hil import ROOT, ManagedProcess, python_module
 
 #: Environment variable naming the ardurover SITL binary.
@@ -371,6 +372,39 @@ class TruthSeries:
                                                 self.cols["leg"])
 
 
+def start_backend_and_rover(binary, sc, instance, seed, max_time, parm_files, files, started,
+                            speedup=SPEEDUP):
+    """Start the JSON backend (held: the yacht moored) and ardurover as instance N, and connect
+    to ardurover's first MAVLink port (it starts its firmware only then).
+
+    ``files`` names ``scenario``, ``truth``, ``sitl_stats``, ``sitl_out``, ``ardurover_out`` and
+    ``tlog``; ``started`` receives ``backend``, ``rover`` and ``conn`` as each comes up, so the
+    caller stops whatever started even when a later step fails.
+
+    Raises
+    ------
+    RuntimeError
+        A process did not start or ardurover sent no heartbeat.
+    """
+    backend = started["backend"] = ManagedProcess("sitl", python_module(
+        "sitl", "--ardupilot-json", "--hold", "-I", instance, "--scenario", files["scenario"],
+        "--seed", seed, "--truth", files["truth"], "--max-time", max_time,
+        "--stats", files["sitl_stats"], "--ardupilot-parm", BASE_PARM), files["sitl_out"])
+    if not _wait_output(backend, "waiting for ArduPilot", 30.0):
+        raise RuntimeError("the JSON backend did not start:\n" + backend.output()[-2000:])
+    heading = math.degrees(sc.initial_state[3])
+    rover = started["rover"] = ArduRover(binary, instance, sc.home_lat_deg, sc.home_lon_deg,
+                                         heading, parm_files, files["ardurover_out"],
+                                         speedup=speedup)
+    if not _wait_output(rover, "Waiting for connection", 30.0):
+        raise RuntimeError("ardurover did not start:\n" + rover.output()[-2000:])
+    conn = started["conn"] = _connect(rover.mavlink_port, 30.0, rover)
+    conn.setup_logfile(files["tlog"])
+    if conn.wait_heartbeat(timeout=60) is None:
+        raise RuntimeError("ardurover sent no heartbeat within 60 s:\n" + rover.output()[-2000:])
+    return conn
+
+
 def run_ardupilot(scenario, controller="ardupilot", seed=None, json_path=None, ardupilot=None,
                   progress=False, max_time_s=None, workdir=None, wall_timeout_s=None,
                   params=None):
@@ -446,22 +480,12 @@ def run_ardupilot(scenario, controller="ardupilot", seed=None, json_path=None, a
     cpu0 = time.process_time()
     sail_wall0 = None
     try:
-        backend = ManagedProcess("sitl", python_module(
-            "sitl", "--ardupilot-json", "--hold", "-I", instance, "--scenario", files["scenario"],
-            "--seed", seed, "--truth", files["truth"], "--max-time", max_time,
-            "--stats", files["sitl_stats"], "--ardupilot-parm", BASE_PARM), files["sitl_out"])
-        if not _wait_output(backend, "waiting for ArduPilot", 30.0):
-            raise RuntimeError("the JSON backend did not start:\n" + backend.output()[-2000:])
-        heading = math.degrees(sc.initial_state[3])
-        rover = ArduRover(binary, instance, sc.home_lat_deg, sc.home_lon_deg, heading,
-                          parm_files, files["ardurover_out"])
-        if not _wait_output(rover, "Waiting for connection", 30.0):
-            raise RuntimeError("ardurover did not start:\n" + rover.output()[-2000:])
-        conn = _connect(rover.mavlink_port, 30.0, rover)
-        conn.setup_logfile(files["tlog"])
-        if conn.wait_heartbeat(timeout=60) is None:
-            raise RuntimeError("ardurover sent no heartbeat within 60 s:\n"
-                               + rover.output()[-2000:])
+        started = {}
+        try:
+            start_backend_and_rover(binary, sc, instance, seed, max_time, parm_files, files,
+                                    started)
+        finally:
+            backend, rover, conn = (started.get(k) for k in ("backend", "rover", "conn"))
         conn.mav.request_data_stream_send(1, 1, mavutil.mavlink.MAV_DATA_STREAM_ALL, 0, 0)
         for name, rate in STREAM_RATES_HZ.items():
             conn.mav.request_data_stream_send(1, 1, getattr(mavutil.mavlink,
@@ -477,6 +501,7 @@ def run_ardupilot(scenario, controller="ardupilot", seed=None, json_path=None, a
             lambda: telemetry.mode == ROVER_MODE_AUTO, 30.0, "enter AUTO", rover)
         os.kill(backend.pid, signal.SIGUSR1)       # the plant starts: simulation t = 0
         sail_wall0 = time.perf_counter()
+        cpu_at_release = {"ardurover": _cpu_seconds(rover.pid), "sitl": _cpu_seconds(backend.pid)}
         while True:
             telemetry.pump(0.2)
             if any(seq == last_seq for _, seq in telemetry.reached):
@@ -549,6 +574,11 @@ def run_ardupilot(scenario, controller="ardupilot", seed=None, json_path=None, a
     # The real-time factor of the sailing (from the release to the end), as for the others.
     res["real_time_factor"] = sim_end / sail_wall if sail_wall > 0 else None
     res["cpu_s"] = {**cpu, "sitl": stats.get("cpu_s"), "runner": time.process_time() - cpu0}
+    # CPU time of the sailing alone (release to end; start-up, mooring and arming excluded).
+    res["sail_cpu_s"] = {name: (None if end is None or cpu_at_release[name] is None
+                                else end - cpu_at_release[name])
+                         for name, end in (("ardurover", cpu["ardurover"]),
+                                           ("sitl", stats.get("cpu_s")))}
     res["logs"] = {k: os.path.relpath(v, os.path.dirname(os.path.abspath(json_path))
                                       if json_path else ".") for k, v in files.items()}
     res["clock"] = "lockstep"
@@ -564,57 +594,6 @@ def run_ardupilot(scenario, controller="ardupilot", seed=None, json_path=None, a
 # ------------------------------------------------------------------------------------------
 # the comparison tables of docs/ardupilot.md
 # ------------------------------------------------------------------------------------------
-def _stat(values, digits):
-    vals = [float(v) for v in values if v is not None and math.isfinite(float(v))]
-    if not vals:
-        return "-"
-    mean = sum(vals) / len(vals)
-    if len(vals) == 1:
-        return f"{mean:.{digits}f}"
-    sd = math.sqrt(sum((v - mean) ** 2 for v in vals) / (len(vals) - 1))
-    return f"{mean:.{digits}f} +- {sd:.{digits}f}"
-
-
-def comparison_markdown(rows, order=("paper", "baseline", "ardupilot", "ardupilot-stock")):
-    """Markdown tables of a campaign's rows (``tools.campaign.read_table(...).to_pylist()``):
-    per scenario and controller, the mean +- standard deviation over the runs of the Eq. (53)
-    metrics, travel time, tacks, gybes, maximum heel and real-time factor, then the cross-track
-    RMS and maximum of every leg."""
-    lines = []
-    for scenario in dict.fromkeys(r["scenario"] for r in rows):
-        srows = [r for r in rows if r["scenario"] == scenario]
-        ctrls = [c for c in order if any(r["controller"] == c for r in srows)]
-        ctrls += [c for c in dict.fromkeys(r["controller"] for r in srows) if c not in ctrls]
-        seeds = sorted({int(r["seed"]) for r in srows})
-        lines += [f"### {scenario} (seeds {', '.join(map(str, seeds))})", "",
-                  "| controller | completed | travel time s | MAS m/s | MAR deg | MAI rudder / sail"
-                  " deg | MTV rudder / sail deg | tacks | gybes | max heel deg | real-time factor |",
-                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-        for c in ctrls:
-            cr = [r for r in srows if r["controller"] == c]
-            col = lambda k: [r.get(k) for r in cr]  # noqa: E731
-            done = sum(1 for r in cr if r.get("mission_complete"))
-            lines.append(
-                f"| {c} | {done}/{len(cr)} | {_stat(col('travel_time_s'), 1)} | "
-                f"{_stat(col('MAS'), 3)} | {_stat(col('MAR'), 2)} | "
-                f"{_stat(col('MAI_rudder'), 2)} / {_stat(col('MAI_sail'), 1)} | "
-                f"{_stat(col('MTV_rudder'), 2)} / {_stat(col('MTV_sail'), 2)} | "
-                f"{_stat(col('tacks'), 1)} | {_stat(col('gybes'), 1)} | "
-                f"{_stat(col('max_heel_deg'), 1)} | {_stat(col('real_time_factor'), 0)} |")
-        n_legs = max(int(r.get("n_waypoints") or 2) - 1 for r in srows)
-        head = " | ".join(f"leg {i}->{i + 1} ({srows[0].get(f'leg{i}_zone') or '-'}) xte RMS / max m"
-                          for i in range(n_legs))
-        lines += ["", f"| controller | {head} |", "| --- |" + " --- |" * n_legs]
-        for c in ctrls:
-            cr = [r for r in srows if r["controller"] == c]
-            cells = [f"{_stat([r.get(f'leg{i}_xte_rms_m') for r in cr], 2)} / "
-                     f"{_stat([r.get(f'leg{i}_max_abs_xte_m') for r in cr], 1)}"
-                     for i in range(n_legs)]
-            lines.append(f"| {c} | " + " | ".join(cells) + " |")
-        lines.append("")
-    return "\n".join(lines)
-
-
 def main(argv=None):
     import argparse
     ap = argparse.ArgumentParser(prog="python -m tools.ardupilot",

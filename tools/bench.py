@@ -15,12 +15,17 @@
   load the wall-clock factors fall; ``inprocess_cpu_rtf`` and ``hil_cpu_rtf`` (simulated time
   per CPU second, both processes together for the latter) are steadier for comparisons.
 - ``profile``: profiles of the in-process and the two-process runs by component, the plain
-  ``plant``, ``control`` and ``hil_rtf`` figures and the link floor; rewrites
-  ``docs/performance.md`` (not part of ``all``).
+  ``plant``, ``control`` and ``hil_rtf`` figures, the link floor and the footprint; rewrites
+  ``docs/performance.md`` (not part of ``all``), with a before/after table given
+  ``--baseline JSON`` (the same benchmarks' figures on an earlier tree).
 - ``soak``: ``soak_rss_growth_mb``, the growth of the resident memory of both processes together
   over a long lockstep run (default 4 simulated hours, ``--hours``) with gusts and waves on
   repeated legs, from the end of the warm-up to the end, target <= 5 MB; and the loop's timing
   at the start and at the end of the run (docs/faults.md).
+- ``footprint``: the autopilot process on the real link in real time at 10 Hz:
+  ``footprint_autopilot_rss_mb`` (resident memory after start-up, target <= 60) and
+  ``footprint_autopilot_cpu_fraction`` (CPU time per wall second over a fixed window, target
+  <= 0.2 of one core), from /proc (docs/performance.md#footprint).
 - ``ardupilot``: ``ardupilot_rtf``, ArduPilot Rover's SITL flying the yacht through the JSON
   backend (lockstep, tuned parameters, the comparative crosswind leg), target >= 60; the
   backend's own cost per frame (docs/ardupilot.md). Skipped without an ardurover binary.
@@ -193,12 +198,17 @@ def bench_hil_rtf():
     return res
 
 
-def bench_profile():
-    """Profile the in-process and the two-process runs by component, measure the plain figures
-    and the link floor, and rewrite docs/performance.md (``tools.perf``)."""
+def bench_profile(baseline_path=None):
+    """Profile the in-process and the two-process runs by component, measure the plain figures,
+    the link floor and the footprint, and rewrite docs/performance.md (``tools.perf``); with
+    ``baseline_path``, a JSON of the same benchmarks on an earlier tree, a before/after table."""
     from tools.perf import profile_all
 
-    return profile_all()
+    baseline = None
+    if baseline_path:
+        with open(baseline_path, encoding="utf-8") as fh:
+            baseline = json.load(fh)
+    return profile_all(baseline=baseline)
 
 
 def bench_link():
@@ -210,203 +220,9 @@ def bench_link():
 
 #: The soak's lap: the paper's rectangle closed on itself (W1 0,0 W2 0,600 W3 1800,600
 #: W4 1800,0 m, back to W1): crosswind, downwind, crosswind and upwind legs, about 1,400 s.
-SOAK_LAP = [(0, 0), (0, 600), (1800, 600), (1800, 0)]
-#: Conservative lap time used to size the mission so that it outlasts the run, s.
-SOAK_LAP_MIN_S = 1000.0
-#: Simulated time before the memory baseline is taken: the first lap's first legs, when
-#: every code path (tacks, gybes, every zone, log buffers, lazily built tables) has run, s.
-SOAK_WARMUP_S = 900.0
+from tools.bench_processes import (  # noqa: E402  (soak and footprint)
+    bench_footprint, bench_soak)
 
-
-def _rss_kb(pid):
-    """Resident set size of a process, kB (``VmRSS`` of /proc/PID/status); None once gone."""
-    try:
-        with open(f"/proc/{pid}/status", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("VmRSS:"):
-                    return int(line.split()[1])
-    except OSError:
-        return None
-    return None
-
-
-def _last_time_in_csv(path):
-    """The ``t`` (first column) of the last complete row of a CSV being written, or None."""
-    try:
-        with open(path, "rb") as fh:
-            fh.seek(0, os.SEEK_END)
-            size = fh.tell()
-            fh.seek(max(0, size - 4096))
-            lines = fh.read().split(b"\n")
-    except OSError:
-        return None
-    for line in reversed(lines[:-1]):        # the last piece may be a row still being written
-        try:
-            return float(line.split(b",", 1)[0])
-        except ValueError:
-            continue
-    return None
-
-
-def _slope(xs, ys):
-    """Least-squares slope of ys over xs (None with fewer than two distinct xs)."""
-    if len(xs) < 2:
-        return None
-    mx, my = statistics.fmean(xs), statistics.fmean(ys)
-    sxx = sum((x - mx) ** 2 for x in xs)
-    if sxx <= 0.0:
-        return None
-    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
-
-
-def bench_soak(hours=4.0, sample_interval_s=0.5, workdir=None, progress=True):
-    """A long lockstep run over loopback UDP: memory growth and loop timing at start and end.
-
-    The SITL (gusts, sea state 5) and the autopilot sail the rectangle lap after lap for
-    ``hours`` of simulated time, both logging to disk (``--truth``, ``--log``), the autopilot
-    also streaming telemetry on its GCS link. The resident memory of both processes
-    (``VmRSS``) is sampled every ``sample_interval_s`` of wall time.
-
-    Returns
-    -------
-    dict
-        ``soak_rss_growth_mb`` (both processes together, from the end of the warm-up,
-        ``SOAK_WARMUP_S`` or a quarter of the run if shorter, to the end; target <= 5),
-        ``soak_rss_growth_autopilot_mb``, ``soak_rss_growth_sitl_mb``,
-        ``soak_rss_slope_mb_per_h`` (least-squares slope after the warm-up),
-        ``soak_rss_start_mb`` / ``soak_rss_end_mb`` (both together), the loop timing at the
-        start and the end of the run (``soak_step_p50_ms_start`` ... ``_end``: the
-        autopilot's compute time per step; ``soak_latency_p50_ms_start`` ... ``_end``: frame
-        end sent -> its command received, at the SITL; ``soak_rtf_start`` / ``_end``: the
-        real-time factor over the first and last tenth), ``soak_sim_hours``,
-        ``soak_wall_s``, ``soak_missed_frames``, ``soak_waypoints_reached``,
-        ``soak_log_mb`` (what went to disk instead of memory), ``soak_rss_trace``.
-    """
-    import tempfile
-
-    import yaml
-
-    from mavlink_bridge.mission import MissionStore
-    from tools.hil import ManagedProcess, free_udp_port, python_module
-    from tools.mission import load_mission_file
-    from tools.scenario import export_waypoints, load_scenario
-
-    duration = float(hours) * 3600.0
-    if not (math.isfinite(duration) and duration > 0):
-        raise ValueError("--hours must be positive")
-    warmup = min(SOAK_WARMUP_S, 0.25 * duration)
-    laps = int(math.ceil(duration / SOAK_LAP_MIN_S)) + 1
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = workdir or tmp
-        with open(RECTANGLE, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh)
-        data["name"] = "soak"
-        data["waypoints"] = [list(w) for w in SOAK_LAP * laps + SOAK_LAP[:1]]
-        data["simulation"]["max_time_s"] = duration
-        scenario = os.path.join(tmp, "soak.yaml")
-        with open(scenario, "w", encoding="utf-8") as fh:
-            yaml.safe_dump(data, fh)
-        sc = load_scenario(scenario)
-        state = os.path.join(tmp, "state")
-        os.makedirs(state, exist_ok=True)
-        waypoints = export_waypoints(sc, os.path.join(tmp, "soak.waypoints"))
-        MissionStore(os.path.join(state, "mission.json")).replace(
-            load_mission_file(waypoints).items, 0)
-        files = {k: os.path.join(tmp, v) for k, v in (
-            ("log", "autopilot.csv"), ("truth", "truth.csv"), ("stats", "ap_stats.json"),
-            ("sitl_stats", "sitl_stats.json"))}
-        vport = free_udp_port()
-        ap = ManagedProcess("autopilot", python_module(
-            "autopilot", "--vehicle", f"udpout:127.0.0.1:{vport}", "--gcs",
-            f"udpout:127.0.0.1:{free_udp_port()}", "--state-dir", state, "--home",
-            f"{sc.home_lat_deg},{sc.home_lon_deg}", "--auto", "--log", files["log"],
-            "--stats", files["stats"]), os.path.join(tmp, "autopilot.out"))
-        sitl = ManagedProcess("sitl", python_module(
-            "sitl", "--scenario", scenario, "--vehicle", f"udpin:127.0.0.1:{vport}",
-            "--lockstep", "--max-time", duration, "--truth", files["truth"], "--stats",
-            files["sitl_stats"]), os.path.join(tmp, "sitl.out"))
-        samples = []                       # (wall s, sim s, autopilot kB, sitl kB)
-        wall0 = time.monotonic()
-        deadline = wall0 + duration / 10.0 + 300.0     # a real-time factor of 10 at worst
-        next_report = wall0 + 30.0
-        try:
-            while sitl.alive() and time.monotonic() < deadline:
-                time.sleep(sample_interval_s)
-                rss = (_rss_kb(ap.pid), _rss_kb(sitl.pid))
-                sim = _last_time_in_csv(files["truth"])
-                if None not in rss and sim is not None:
-                    samples.append((time.monotonic() - wall0, sim) + rss)
-                if progress and time.monotonic() >= next_report and samples:
-                    next_report += 30.0
-                    w, t, a, b = samples[-1]
-                    print(f"[soak] t = {t / 3600:.2f} h of {hours:g} h, wall {w:.0f} s, RSS "
-                          f"autopilot {a / 1024:.1f} MB, SITL {b / 1024:.1f} MB",
-                          file=sys.stderr, flush=True)
-            finished = not sitl.alive() and sitl.proc.returncode == 0
-        finally:
-            sitl.stop()
-            ap.stop()
-        wall = time.monotonic() - wall0
-        ap_stats = _read_json(files["stats"])
-        sitl_stats = _read_json(files["sitl_stats"])
-        reached = sum(1 for line in ap.output().splitlines() if "reached waypoint" in line)
-        log_mb = sum(os.path.getsize(files[k]) for k in ("log", "truth")) / 1e6
-    if not samples:
-        raise RuntimeError("soak: no memory samples (the processes did not run)")
-    base = next((s for s in samples if s[1] >= warmup), samples[-1])
-    end = samples[-1]
-    after = [s for s in samples if s[1] >= warmup]
-    mb = 1.0 / 1024.0
-    tenth = [s for s in samples if s[1] <= 0.1 * duration]
-    last_tenth = [s for s in samples if s[1] >= 0.9 * duration]
-
-    def rtf(window):
-        if len(window) < 2 or window[-1][0] <= window[0][0]:
-            return None
-        return round((window[-1][1] - window[0][1]) / (window[-1][0] - window[0][0]), 1)
-
-    def timing(stats, key, part):
-        value = (stats.get(part) or {}).get(key)
-        return None if value is None else round(value, 3)
-
-    slope = _slope([s[1] / 3600.0 for s in after], [(s[2] + s[3]) * mb for s in after])
-    return {
-        "soak_rss_growth_mb": round((end[2] + end[3] - base[2] - base[3]) * mb, 2),
-        "soak_rss_growth_autopilot_mb": round((end[2] - base[2]) * mb, 2),
-        "soak_rss_growth_sitl_mb": round((end[3] - base[3]) * mb, 2),
-        "soak_rss_slope_mb_per_h": None if slope is None else round(slope, 3),
-        "soak_rss_start_mb": round((base[2] + base[3]) * mb, 1),
-        "soak_rss_end_mb": round((end[2] + end[3]) * mb, 1),
-        "soak_rss_peak_mb": round(max(s[2] + s[3] for s in samples) * mb, 1),
-        "soak_warmup_s": warmup,
-        "soak_step_p50_ms_start": timing(ap_stats, "step_p50_ms", "start"),
-        "soak_step_p50_ms_end": timing(ap_stats, "step_p50_ms", "end"),
-        "soak_step_p99_ms_start": timing(ap_stats, "step_p99_ms", "start"),
-        "soak_step_p99_ms_end": timing(ap_stats, "step_p99_ms", "end"),
-        "soak_latency_p50_ms_start": timing(sitl_stats, "latency_p50_ms", "start"),
-        "soak_latency_p50_ms_end": timing(sitl_stats, "latency_p50_ms", "end"),
-        "soak_latency_p99_ms_start": timing(sitl_stats, "latency_p99_ms", "start"),
-        "soak_latency_p99_ms_end": timing(sitl_stats, "latency_p99_ms", "end"),
-        "soak_rtf_start": rtf(tenth),
-        "soak_rtf_end": rtf(last_tenth),
-        "soak_sim_hours": round(end[1] / 3600.0, 3),
-        "soak_completed": finished,
-        "soak_wall_s": round(wall, 1),
-        "soak_missed_frames": sitl_stats.get("missed_frames"),
-        "soak_waypoints_reached": reached,
-        "soak_log_mb": round(log_mb, 1),
-        # About 40 samples of (simulated s, autopilot MB, SITL MB), for a plot of the run.
-        "soak_rss_trace": [(round(s[1], 1), round(s[2] * mb, 2), round(s[3] * mb, 2))
-                           for s in samples[::max(1, len(samples) // 40)]],
-    }
-
-
-def _read_json(path):
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return json.load(fh)
-    except (OSError, ValueError):
-        return {}
 
 
 #: The campaign benchmark's spec: 16 short runs (a 300 m leg, 8 true-wind angles, 2 speeds).
@@ -477,7 +293,10 @@ def bench_ardupilot(max_time_s=600.0, frames=5000):
     ``max_time_s`` s; target >= 60. ``ardupilot_cpu_s``: CPU seconds of ardurover, the backend
     and this runner over the whole run; ``ardupilot_load_avg_before``: the machine's 1-minute
     load average (the lockstep alternates three processes, so other load lowers the factor).
-    ``ardupilot_frame_us``: the backend's own cost of one 50 Hz frame without the sockets (the
+    ``ardupilot_cpu_rtf``: simulation time / CPU time of ardurover and the backend together
+    while sailing (``ardupilot_sail_cpu_s``, ``ardupilot_cpu_ms_per_sim_s`` per process), the
+    figure to compare on a shared machine. ``ardupilot_frame_us``: the backend's own cost of one
+    50 Hz frame without the sockets (the
     plant's physics step included every 2.5 frames), and ``ardupilot_backend_rtf`` the factor that
     cost alone would allow. Skipped (``ardupilot_skipped``) without an ardurover binary
     (``$ARDUPILOT_SITL``).
@@ -511,16 +330,27 @@ def bench_ardupilot(max_time_s=600.0, frames=5000):
         return res
     res["ardupilot_load_avg_before"] = round(os.getloadavg()[0], 2)
     with tempfile.TemporaryDirectory() as tmp:
-        run = run_ardupilot(sc, "ardupilot", max_time_s=max_time_s, workdir=tmp)
+        # A generous wall limit: on a loaded machine the lockstep slows down but still finishes.
+        run = run_ardupilot(sc, "ardupilot", max_time_s=max_time_s, workdir=tmp,
+                            wall_timeout_s=max_time_s)
     res["ardupilot_rtf"] = round(run["real_time_factor"], 1)
     res["ardupilot_sim_s"] = round(run["sim_time_s"], 1)
     res["ardupilot_wall_s"] = round(run["wall_time_s"], 2)
     res["ardupilot_cpu_s"] = {k: (None if v is None else round(v, 2))
                               for k, v in run["cpu_s"].items()}
+    sail = run["sail_cpu_s"]
+    if None not in sail.values():
+        # Simulated time per CPU second of both processes while sailing: steadier than the
+        # wall-clock factor on a machine shared with other jobs.
+        res["ardupilot_sail_cpu_s"] = {k: round(v, 2) for k, v in sail.items()}
+        res["ardupilot_cpu_rtf"] = round(run["sim_time_s"] / sum(sail.values()), 1)
+        res["ardupilot_cpu_ms_per_sim_s"] = {
+            k: round(1000.0 * v / run["sim_time_s"], 2) for k, v in sail.items()}
     return res
 
 
 FAMILIES = {"plant": bench_plant, "control": bench_control, "hil": bench_hil, "soak": bench_soak,
+            "footprint": bench_footprint,
             "campaign": bench_campaign, "ardupilot": bench_ardupilot, "link": bench_link,
             "profile": bench_profile}
 #: Families that ``all`` leaves out: ``profile`` reruns the others and rewrites a document.
@@ -534,6 +364,9 @@ def main(argv=None):
     ap.add_argument("--json", default=None, help="also write the numbers to this JSON file")
     ap.add_argument("--hours", type=float, default=4.0,
                     help="soak: simulated hours of the run (default 4)")
+    ap.add_argument("--baseline", default=None, metavar="JSON",
+                    help="profile: figures of the same benchmarks on an earlier tree (its "
+                         "'tree' key names it), for the report's before/after table")
     ap.add_argument("--workers", type=int, default=None,
                     help="campaign: local workers of the 'all workers' runs (default: every core)")
     args = ap.parse_args(argv)
@@ -548,6 +381,8 @@ def main(argv=None):
             r = bench_soak(args.hours)
         elif name == "campaign":
             r = bench_campaign(args.workers)
+        elif name == "profile":
+            r = bench_profile(args.baseline)
         else:
             r = FAMILIES[name]()
         for k, v in r.items():

@@ -94,6 +94,7 @@ COMPONENT_RULES = (
     ("tools/run.py", "add", "logging"),
     ("tools/run.py", "run_in_process", "process loop"),
     ("tools/metrics.py", None, "logging"),
+    ("mavlink_bridge/contract_frames.py", None, "contract frames parsed (without pymavlink)"),
     ("mavlink_bridge/dialect/", None, "MAVLink pack and parse (pymavlink)"),
     ("pymavlink/", None, "MAVLink pack and parse (pymavlink)"),
     ("mavlink_bridge/transports.py", None, "socket I/O"),
@@ -105,6 +106,7 @@ STARTUP = "start-up (imports, tables, scenario)"
 COMPONENTS = ("plant (RK4, forces)", "waves", "wind", "sensors", "servos", "simulation step glue",
               "navigation", "guidance", "controller", "autopilot core (modes, failsafes)",
               "records (build, validate, encode, decode)", "MAVLink pack and parse (pymavlink)",
+              "contract frames parsed (without pymavlink)",
               "link layer (framing, peers)", "socket I/O", "logging", "ground-station side",
               "process loop", "start-up (imports, tables, scenario)", "other",
               "waiting for the other process")
@@ -396,9 +398,64 @@ def write_report(results, path=REPORT):
         "computed); `hil_fraction_of_floor` = `hil_rtf` / `link_floor_rtf`.",
         "",
     ]
+    lines += _footprint_section(results.get("footprint"))
+    lines += _comparison_section(results.get("baseline"), {**bench, **(results.get("footprint") or {})})
     with open(path, "w", encoding="utf-8") as fh:
         fh.write("\n".join(lines))
     return path
+
+
+def _footprint_section(figures):
+    """The autopilot's footprint (``tools.bench footprint``), anchor ``footprint``."""
+    lines = ["## Footprint", ""]
+    if not figures:
+        return lines + ["(not measured in this run: `python -m tools.bench footprint`)", ""]
+    return lines + [
+        f"The autopilot process on the real link (loopback UDP, the SITL in real time at "
+        f"{figures['footprint_rate_hz']:g} Hz, a GCS link streaming telemetry), sailing the "
+        "rectangle: resident memory from /proc/PID/status after start-up, CPU time from "
+        f"/proc/PID/stat over {figures['footprint_window_s']:g} s of wall time "
+        "(`python -m tools.bench footprint`). Targets: at most 60 MB and 0.2 of one core.",
+        "",
+        "| figure | value |",
+        "| --- | --- |",
+        *[f"| `{k}` | {v} |" for k, v in figures.items()],
+        "",
+        "What the autopilot does not load: `pymavlink.mavutil` (its UDP links are plain sockets,",
+        "`mavlink_bridge/transports.py`; mavutil is imported only for TCP and pyserial links),",
+        "and with it numpy and pymavlink's two complete \"all\" dialects, about 40 MB; nor scipy",
+        "or matplotlib (tests/test_fast_paths.py checks the imports). The generated dialect is",
+        "loaded once, from its bytecode: `make venv` compiles it, as an installation does;",
+        "compiled at every start (no cached bytecode, `PYTHONDONTWRITEBYTECODE`) its 2 MB of",
+        "source cost the process about 80 MB more.",
+        "",
+    ]
+
+
+#: Figures of the before/after table, with how to read them (higher or lower is better).
+COMPARED = (("plant_step_us", "lower"), ("control_step_us", "lower"),
+            ("inprocess_cpu_rtf", "higher"), ("inprocess_rtf", "higher"),
+            ("hil_cpu_rtf", "higher"), ("hil_rtf", "higher"), ("link_floor_rtf", "higher"),
+            ("hil_fraction_of_floor", "higher"), ("footprint_autopilot_rss_mb", "lower"),
+            ("footprint_autopilot_cpu_fraction", "lower"))
+
+
+def _comparison_section(baseline, now):
+    """Before/after table: ``baseline`` holds the same benchmarks run on the tree before the
+    speed work, on this machine in the same session (``--baseline FILE``)."""
+    if not baseline:
+        return []
+    lines = ["## Before and after", "",
+             f"Before: {baseline.get('tree', 'the tree before the speed work')}, measured on "
+             "this machine in the same session as the figures above (same commands, other jobs",
+             "on the cores in both). The CPU-time figures (`*_cpu_rtf`: simulated s per CPU s)",
+             "are the ones to compare; the wall-clock ones and the per-step medians move with",
+             "the machine's load.", "",
+             "| figure | before | after | better when |", "| --- | --- | --- | --- |"]
+    for key, better in COMPARED:
+        if key in baseline and key in now:
+            lines.append(f"| `{key}` | {baseline[key]} | {now[key]} | {better} |")
+    return lines + [""]
 
 
 def _commit():
@@ -413,12 +470,13 @@ def _commit():
     return (head + (" + changes" if dirty else "")) if head else "unknown"
 
 
-def profile_all(in_process_s=600.0, processes_s=300.0, path=REPORT):
-    """Profile both runs, measure the plain figures, write ``docs/performance.md``; returns the
-    plain figures."""
+def profile_all(in_process_s=600.0, processes_s=300.0, path=REPORT, baseline=None):
+    """Profile both runs, measure the plain figures and the footprint, write
+    ``docs/performance.md``; returns the plain figures. ``baseline``: the same figures of an
+    earlier tree (a dict, ``tree`` naming it), for the before/after table."""
     from tools import bench
 
-    results = {"load_avg": os.getloadavg()[0], "commit": _commit()}
+    results = {"load_avg": os.getloadavg()[0], "commit": _commit(), "baseline": baseline}
     results["in_process"] = profile_in_process(in_process_s)
     results["processes"] = profile_processes(processes_s)
     figures = {}
@@ -426,6 +484,7 @@ def profile_all(in_process_s=600.0, processes_s=300.0, path=REPORT):
     figures.update(bench.bench_control())
     figures.update(bench.bench_hil_rtf())
     results["bench"] = figures
+    results["footprint"] = bench.bench_footprint()
     write_report(results, path)
     figures["performance_report"] = os.path.relpath(path, ROOT)
     return figures

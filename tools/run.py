@@ -360,7 +360,7 @@ def _read_csv(path):
 
 
 def run_processes(scenario, controller=None, seed=None, json_path=None, clock="lockstep",
-                  speedup=10.0, progress=False, max_time_s=None, workdir=None):
+                  speedup=10.0, progress=False, max_time_s=None, workdir=None, board="link"):
     """Sail a scenario with the SITL and the autopilot as two processes over loopback UDP.
 
     The mission goes to the autopilot through the ground-station mission protocol (upload, then
@@ -373,6 +373,11 @@ def run_processes(scenario, controller=None, seed=None, json_path=None, clock="l
         ``"lockstep"`` (default), ``"realtime"`` or ``"speedup"``.
     workdir : str or None
         Where the logs go (default: next to the JSON, ``<stem>_run/``).
+    board : str
+        ``"link"`` (default): the autopilot's sensors on the vehicle link; ``"nmea"``: the SITL
+        also sends them as NMEA 0183 over UDP (``--nmea-out``) and the autopilot reads only
+        those (``--board nmea:``), its commands still going over the vehicle link
+        (docs/real-boat.md#the-nmea-path-in-simulation).
 
     Returns
     -------
@@ -411,6 +416,11 @@ def run_processes(scenario, controller=None, seed=None, json_path=None, clock="l
     first_wp_seq = next(i for i, it in enumerate(loaded.items)
                         if i > 0 and it.command == mavlink.MAV_CMD_NAV_WAYPOINT)
     vport, gport = free_udp_port(), free_udp_port()
+    if board not in ("link", "nmea"):
+        raise ValueError(f"board {board!r}: link or nmea")
+    nport = free_udp_port() if board == "nmea" else None
+    board_args = ["--board", f"nmea:udp:127.0.0.1:{nport}"] if nport else []
+    nmea_out = ["--nmea-out", f"udp:127.0.0.1:{nport}"] if nport else []
     procs = []
     conn = None
     wall0 = time.perf_counter()
@@ -420,7 +430,7 @@ def run_processes(scenario, controller=None, seed=None, json_path=None, clock="l
             f"udpout:127.0.0.1:{gport}", "--state-dir", state_dir, "--log",
             files["autopilot_log"], "--stats", files["stats"], "--controller", controller,
             "--speed", sc.set_speed_mps, "--home", f"{sc.home_lat_deg},{sc.home_lon_deg}",
-            "--rate", sc.control_rate_hz), files["autopilot_out"])
+            "--rate", sc.control_rate_hz, *board_args), files["autopilot_out"])
         procs.append(ap)
         conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gport}", source_system=255,
                                           source_component=190)
@@ -441,7 +451,7 @@ def run_processes(scenario, controller=None, seed=None, json_path=None, clock="l
         sitl = ManagedProcess("sitl", python_module(
             "sitl", "--scenario", sc.path, "--vehicle", f"udpin:127.0.0.1:{vport}", "--seed",
             seed, "--truth", files["truth"], "--max-time", max_time, "--stats", files["sitl_stats"],
-            *mode), files["sitl_out"])
+            *mode, *nmea_out), files["sitl_out"])
         procs.append(sitl)
         complete = False
         while True:
@@ -472,6 +482,8 @@ def run_processes(scenario, controller=None, seed=None, json_path=None, clock="l
     res["logs"] = {k: os.path.relpath(v, os.path.dirname(os.path.abspath(json_path))
                                       if json_path else ".") for k, v in files.items()}
     res["clock"] = clock
+    if board != "link":                      # (the summary of a normal run is unchanged)
+        res["board"] = board
     res["processes"] = {"exit_codes": codes}
     for key in ("sitl_stats", "stats"):
         with contextlib.suppress(OSError, ValueError):   # a process that died writes none
@@ -528,6 +540,11 @@ def build_parser():
     ap.add_argument("--json", default=None, help="write the summary JSON here (and the time "
                     "series as CSV next to it)")
     ap.add_argument("--quiet", action="store_true", help="no progress, no summary")
+    ap.add_argument("--board", choices=("link", "nmea", "ardupilot"), default="link",
+                    help="processes: the autopilot's sensors from the vehicle link (default), "
+                         "from the SITL's NMEA 0183 output, or the autopilot as a companion to "
+                         "ArduPilot Rover's SITL (ardupilot; needs the binary) "
+                         "(docs/real-boat.md)")
     return ap
 
 
@@ -566,6 +583,16 @@ def main(argv=None):
             ap.exit(2, f"error: {exc}\n")
         except (RuntimeError, OSError) as exc:
             ap.exit(1, f"error: {exc}\n")
+    elif args.board == "ardupilot":
+        from tools.ardupilot import ArduPilotNotFound
+        from tools.companion import run_companion
+        try:
+            res = run_companion(sc, args.seed, args.json, args.ardupilot,
+                                progress=not args.quiet, max_time_s=args.max_time)
+        except ArduPilotNotFound as exc:
+            ap.exit(2, f"error: {exc}\n")
+        except (RuntimeError, OSError) as exc:
+            ap.exit(1, f"error: {exc}\n")
     elif args.in_process:
         res = run_in_process(sc, args.controller, args.seed, csv_path, progress=show,
                              max_time_s=args.max_time)
@@ -574,7 +601,7 @@ def main(argv=None):
         try:
             res = run_processes(sc, args.controller, args.seed, args.json, clock,
                                 args.speedup or 10.0, progress=not args.quiet,
-                                max_time_s=args.max_time)
+                                max_time_s=args.max_time, board=args.board)
         except (RuntimeError, OSError) as exc:
             ap.exit(1, f"error: {exc}\n")
     if args.json:
