@@ -240,6 +240,15 @@ class GuidanceParams:
         doc="1: the zigzag boards lie at the polar's best VMG angle where that is wider than "
             "theta_max (or further from the dead run than vartheta_max); 0: the paper's cones "
             "(docs/guidance.md#param-sail-vmg-boards)")
+    foot_max: float = tunable(
+        8.0, "deg", 0.0, 20.0, name="SAIL_FOOT_MAX",
+        doc="footing in a seaway: the upwind boards lie up to this much further off the wind "
+            "while the boat makes less than SAIL_FOOT_RATIO of the polar's speed on them "
+            "(docs/seamanship.md#footing); 0 = never")
+    foot_ratio: float = tunable(
+        0.85, "-", 0.5, 1.0, name="SAIL_FOOT_RATIO",
+        doc="speed on the upwind boards, as a fraction of the polar's, below which the boat "
+            "foots; the full SAIL_FOOT_MAX at half the polar's speed")
     cone_on_heading: bool = tunable(
         True, "bool", name="SAIL_CONE_HDG",
         doc="1: theta_max and vartheta_max bound the HEADING (the sail stalls on the apparent wind "

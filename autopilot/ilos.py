@@ -8,6 +8,7 @@ from autopilot.guidance import (classify_leg_zone, schmitt_tack_side, true_wind_
                                 upwind_heading)
 from autopilot.guidance_base import GuidanceBase
 from autopilot.path import wrap_angle
+from autopilot.seamanship import HEAD_TO_WIND
 from autopilot.types import GYBE, TACK, GuidanceOutput, NavState
 
 
@@ -150,8 +151,9 @@ class CompositeILOS(GuidanceBase):
             # 50-55 deg off the wind, with 35 % more speed than at 45 deg, which also carries it
             # through its tacks.
             tws = self._board_tws
-            cone = (self.seamanship.upwind_board_angle(tws) if upwind
-                    else self.seamanship.downwind_board_angle(tws))
+            # Footing in a seaway (SAIL_FOOT_MAX) widens the upwind boards, not the zone cones.
+            cone = (self.seamanship.upwind_board_angle(tws) + self.seamanship.foot_angle()
+                    if upwind else self.seamanship.downwind_board_angle(tws))
             distance = p.tack_distance if upwind else p.gybe_distance
             # Board half angles: the paper's cone; the board on the leg's side of the wind axis
             # (zeta = near) is widened only where the leg lies within zigzag_min_crossing of the
@@ -332,7 +334,8 @@ class CompositeILOS(GuidanceBase):
         # current tack until it has the speed (in-irons prevention, as a helmsman would).
         heading_off = wrap_angle(nav.heading - upwind)
         ref_off = wrap_angle(heading_ref - upwind)
-        through_wind = heading_off * ref_off < 0.0 and abs(heading_off) + abs(ref_off) < math.pi
+        through_wind = (heading_off * ref_off < 0.0 and abs(heading_off) >= HEAD_TO_WIND
+                        and abs(heading_off) + abs(ref_off) < math.pi)
         if through_wind:
             self._tack_due = True               # until the bow is through (TACK_STEADY_WAIT)
         if through_wind and not self._may_tack:

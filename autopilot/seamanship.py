@@ -54,12 +54,20 @@ _BEAR_AWAY_EASE = 0.5                   # fraction of the attack angle eased the
 _BUILD_FREE = math.radians(15.0)        # building speed this far off the boards
 _BUILD_EARLY = math.radians(15.0)       # sheet in this far inside the cone edge (irons)
 _FALLING_OFF = math.radians(10.0)       # bow this much further off over IRONS_TIME: not irons
+# Bow this close to head to wind: turning to either side is no tack, so the side is the one the
+# heading asked for (a start head to wind at rest chose its board from a 0.01 deg offset and
+# spent 70 s recovering on the wrong board before its first tack).
+HEAD_TO_WIND = math.radians(10.0)
 # Light air (IRONS_SHEET_TWS): the sheet eased this long from the start of a recovery, then held
 # in this long, in turn, s. Eased works in flat water (65 s), held in works in a sea (186 s);
 # the autopilot does not know the sea, so it tries both, as a sailor would
 # (docs/seamanship.md#irons).
 _LIGHT_EASED_S = 90.0
 _LIGHT_HELD_IN_S = 240.0
+# Footing (SAIL_FOOT_MAX): the boat's speed on the upwind boards as a fraction of the polar's,
+# averaged over this long (a few wave groups, and several of the boat's own speed responses), s.
+_FOOT_TAU = 60.0
+_ON_BOARD = math.radians(10.0)          # bow within this of the upwind board: on it
 
 
 
@@ -82,8 +90,12 @@ class Seamanship:
         self._boards_value = None
         self.reset()
 
-    def reset(self) -> None:
-        """Back to ``sailing``, no tack watched."""
+    def reset(self, keep_footing: bool = False) -> None:
+        """Back to ``sailing``, no tack watched; the footing's speed ratio too unless
+        ``keep_footing`` (a lost wind estimate does not calm the sea)."""
+        if not keep_footing:
+            self.board_speed_ratio = 1.0    # speed on the upwind boards / the polar's, low-passed
+            self._ratio_time = None         # time of its last update, s
         self.state = SAILING
         self.side = 0                   # +1: bow clockwise of the wind (wind on the port bow)
         self._suspect_since = None      # time irons conditions started to hold, s
@@ -114,8 +126,43 @@ class Seamanship:
 
     def upwind_board_angle(self, true_wind_speed: float) -> float:
         """Angle off the wind of the upwind zigzag boards, rad: theta_max, or the polar's best
-        VMG angle where that is wider (SAIL_VMG_BOARDS; light air: 55 deg at 4 m/s)."""
+        VMG angle where that is wider (SAIL_VMG_BOARDS; light air: 55 deg at 4 m/s). The
+        zigzag guidance sails them :meth:`foot_angle` further off."""
         return self._boards(true_wind_speed)[0]
+
+    def foot_angle(self) -> float:
+        """How much further off the wind the upwind boards lie in a seaway, rad (SAIL_FOOT_MAX).
+
+        The polar is the calm-water one; when the boat makes less than SAIL_FOOT_RATIO of it on
+        the boards (waves stop it), it foots, as a sailor does, the more the slower: the full
+        SAIL_FOOT_MAX at half the polar's speed.
+        """
+        p = self.params
+        if p.foot_max <= 0.0:
+            return 0.0
+        deficit = (p.foot_ratio - self.board_speed_ratio) / (p.foot_ratio - 0.5)
+        if deficit <= 0.0:
+            return 0.0
+        return p.foot_max * (deficit if deficit < 1.0 else 1.0)
+
+    def _track_board_speed(self, time_s: float, off: float, speed: float,
+                           true_wind_speed: float) -> None:
+        """Low-pass the speed ratio on the upwind boards (sailing, no tack watched, on a board)."""
+        last, self._ratio_time = self._ratio_time, time_s
+        if (self.params.foot_max <= 0.0 or last is None or self._tack is not None
+                or self.state != SAILING):
+            return
+        board = self.upwind_board_angle(true_wind_speed) + self.foot_angle()
+        if abs(abs(off) - board) > _ON_BOARD or not math.isfinite(speed):
+            return
+        polar_speed = self.polar.speed(true_wind_speed, abs(off))
+        if polar_speed <= 0.0:
+            return
+        dt = time_s - last
+        if dt <= 0.0:
+            return
+        gain = dt / _FOOT_TAU if dt < _FOOT_TAU else 1.0
+        self.board_speed_ratio += gain * (speed / polar_speed - self.board_speed_ratio)
 
     def downwind_board_angle(self, true_wind_speed: float) -> float:
         """Angle off the dead run of the downwind zigzag boards, rad: vartheta_max, or where the
@@ -178,7 +225,7 @@ class Seamanship:
         self.tack_failed = False
         if wind_from is None or not math.isfinite(true_wind_speed):
             changed = self.state != SAILING
-            self.reset()
+            self.reset(keep_footing=True)
             return heading_ref, 0.0, changed
         off = wrap_pi(heading - wind_from)          # > 0: bow clockwise of the wind
         in_cone = abs(off) < p.no_go_angle
@@ -192,8 +239,9 @@ class Seamanship:
                 self._tack = None
             elif time_s - start > p.tack_timeout:
                 self._tack = None
-                self.tack_failed = True
-                events.append(TACK_FAILED)
+                if not self._past_the_wind(off, new_side):
+                    self.tack_failed = True
+                    events.append(TACK_FAILED)
         # Not while the bow is falling off: the boat coming out by itself (a start head to wind,
         # the end of a slow tack) has its bow further from the wind at the end of IRONS_TIME
         # than at its start by _FALLING_OFF (the yaw rate itself swings with every wave).
@@ -209,15 +257,20 @@ class Seamanship:
             self._suspect_since = None
 
         changed = False
+        self._track_board_speed(time_s, off, speed, true_wind_speed)
         if self.state == SAILING:
             if self._suspect_since is not None and time_s - self._suspect_since >= p.irons_time:
                 if self._tack is not None:
+                    if not self._past_the_wind(off, self._tack[1]):
+                        self.tack_failed = True
+                        events.append(TACK_FAILED)
                     self._tack = None
-                    self.tack_failed = True
-                    events.append(TACK_FAILED)
                 self._enter(IRONS, time_s)
                 self._recovery_since = time_s
-                self.side = 1 if off >= 0.0 else -1
+                side_off = off
+                if abs(off) < HEAD_TO_WIND:
+                    side_off = wrap_pi(heading_ref - wind_from)
+                self.side = 1 if side_off >= 0.0 else -1
                 events.append(IRONS_EVENT)
                 changed = True
         if self.state == IRONS:
@@ -264,6 +317,14 @@ class Seamanship:
         heading_out = wrap_pi(wind_from + self.side * (p.no_go_angle + p.irons_bear_away))
         ease = self._irons_ease(time_s, true_wind_speed)
         return heading_out, ease, changed
+
+    @staticmethod
+    def _past_the_wind(off: float, new_side: int) -> bool:
+        """Whether a stalled tack has the bow across the wind on the new side (by HEAD_TO_WIND):
+        then it is not failed, and irons, if they follow, are recovered on the new board. Going
+        back to the old board from there is a second tack without way on: in 14 m/s and a sea
+        state 6, 7 of 22 tacks stalled 10-20 deg past the wind and each went back (40-60 s)."""
+        return new_side * off >= HEAD_TO_WIND
 
     def _irons_ease(self, time_s: float, true_wind_speed: float) -> float:
         """The sheet ease in irons: fully eased; in light air eased and held in by turns."""

@@ -345,8 +345,9 @@ def test_kinematic_zigzag_minimum_interval_binds():
 
 def test_kinematic_zigzag_survives_wind_shift_into_hysteresis_band():
     # An upwind leg; the wind veers until the leg is 48 deg off it (outside the 45 deg cone but
-    # inside the 5 deg hysteresis): still upwind, and both boards still cross the path.
-    p = GuidanceParams()
+    # inside the 5 deg hysteresis): still upwind, and both boards still cross the path. The
+    # kinematic boat sails at a fixed speed, not the polar's: no footing (SAIL_FOOT_MAX 0).
+    p = GuidanceParams(foot_max=0.0)
     g = CompositeILOS(p)
     # 3000 m: the wind is at 48 deg from about 1000 m on; the last 460 m are left out of the
     # band's reach, where the near board (5 deg across the path) fetches the end point from
@@ -623,7 +624,8 @@ def test_heading_wrap_on_a_southbound_leg():
 
 
 def test_upwind_zigzag_on_a_southbound_leg_wraps():
-    g = CompositeILOS(GuidanceParams())
+    # The kinematic boat's fixed speed is not the polar's: no footing (SAIL_FOOT_MAX 0).
+    g = CompositeILOS(GuidanceParams(foot_max=0.0))
     g.set_path([(0.0, 0.0), (-2000.0, 0.0)])
     log = sail_kinematic(g, (0.0, 0.0), math.pi, math.pi)       # wind from the south: upwind
     assert log[-1][3].mission_complete

@@ -143,6 +143,58 @@ def test_a_tack_that_does_not_come_through_fails():
     assert events == []
 
 
+def test_a_tack_stalled_past_the_wind_has_not_failed_and_recovers_on_the_new_board():
+    p = GuidanceParams()
+    # Irons with the bow 15 deg onto the new side: no failure, the recovery on the new board.
+    s = Seamanship(p)
+    s.tack_started(0.0, -1)
+    _, events, t = run_seamanship(s, -15 * DEG, 0.3, p.irons_time + 1)
+    assert events == ["irons"] and s.side == -1 and not s.tack_failed
+    # A timeout with the bow 12 deg past the wind is not a failure either; 5 deg past it is.
+    for bow, failed in ((-12 * DEG, False), (-5 * DEG, True)):
+        s = Seamanship(p)
+        s.tack_started(0.0, -1)
+        _, events, _ = run_seamanship(s, bow, 2.0, p.tack_timeout + 0.5)
+        assert ("tack_failed" in events) is failed
+
+
+def test_irons_head_to_wind_recover_on_the_side_the_guidance_asks_for():
+    p = GuidanceParams()
+    for bow, asked, side in ((0.5 * DEG, -50 * DEG, -1), (-0.5 * DEG, 50 * DEG, 1),
+                             (-15 * DEG, 50 * DEG, -1)):
+        s = Seamanship(p)
+        _, events, _ = run_seamanship(s, bow, 0.2, p.irons_time + 1, heading_ref=asked)
+        # Within 10 deg of head to wind either side is no tack: the side asked for; further
+        # off, the side the bow is on.
+        assert events == ["irons"] and s.side == side
+
+
+def test_footing_in_a_seaway_widens_the_boards_when_the_boat_is_slow_for_the_polar():
+    p = GuidanceParams()                      # SAIL_FOOT_MAX 8 deg
+    assert p.foot_max == pytest.approx(8 * DEG)
+    s = Seamanship(p)
+    board = s.upwind_board_angle(8.5)
+    polar_speed = s.polar.speed(8.5, board)
+    # At the polar's speed on the board: no footing.
+    run_seamanship(s, board, polar_speed, 300.0)
+    assert s.foot_angle() == 0.0
+    # At half of it for five minutes (five filter time constants): close to the full 8 deg.
+    run_seamanship(s, board, 0.5 * polar_speed, 300.0, t0=300.0)
+    assert 7.0 * DEG < s.foot_angle() <= 8 * DEG
+    # The boards of the zigzag guidance lie that much further off; the zone cones do not move.
+    assert s.upwind_board_angle(8.5) == board
+    # Off the board (reaching) or while a tack is watched, the ratio is not updated.
+    ratio = s.board_speed_ratio
+    run_seamanship(s, 90 * DEG, 0.1, 100.0, t0=600.0)
+    s.tack_started(700.0, -1)
+    run_seamanship(s, board, 0.1, 5.0, t0=700.0)
+    assert s.board_speed_ratio == ratio
+    # SAIL_FOOT_MAX 0: never.
+    s = Seamanship(GuidanceParams(foot_max=0.0))
+    run_seamanship(s, board, 0.2, 300.0)
+    assert s.foot_angle() == 0.0
+
+
 def test_composite_ilos_goes_back_to_the_old_board_after_a_failed_tack():
     p = GuidanceParams(maneuver_lead_time=0.0)
     g = CompositeILOS(p)
