@@ -172,8 +172,41 @@ def _integer(record: object, name: str, low: int, high: int) -> int:
     return value
 
 
-def _time(record: object, name: str = "time_s") -> float:
-    return _finite(record, name, 0.0, MAX_TIME_S)
+_ANY = (-math.inf, math.inf)
+"""The bounds of a field that must only be finite."""
+
+
+def _float_field(name: str, bounds: tuple[float, float] = _ANY) -> tuple:
+    """A float field's check for :func:`_validate`: finite, in [low, high]."""
+    return name, bounds[0], bounds[1], False
+
+
+def _integer_field(name: str, low: int, high: int) -> tuple:
+    """An integer field's check for :func:`_validate`: an exact integer in [low, high]."""
+    return name, low, high, True
+
+
+def _validate(record: object, checks: tuple, isfinite=math.isfinite) -> None:
+    """Check the fields of a record in the order of ``checks``, coercing and storing them.
+
+    A value that is already what the field holds (a finite ``float`` within its bounds, an
+    ``int`` within its range) is left as it is, in a few operations: :func:`_finite` and
+    :func:`_integer` would store the very same object. Anything else goes through them, which
+    coerce it or raise :class:`InvalidRecordError` with the field's name.
+    """
+    for name, low, high, integer in checks:
+        value = getattr(record, name)
+        if integer:
+            if type(value) is int and low <= value <= high:
+                continue
+            _integer(record, name, low, high)
+        elif not (type(value) is float and low <= value <= high and isfinite(value)):
+            _finite(record, name, low, high)
+
+
+_TIME_CHECK = _float_field("time_s", (0.0, MAX_TIME_S))
+_BOAT_VELOCITY = (-MAX_BOAT_SPEED_MPS, MAX_BOAT_SPEED_MPS)
+_ANGULAR_RATE = (-MAX_ANGULAR_RATE_RPS, MAX_ANGULAR_RATE_RPS)
 
 
 def wrap_angle(angle_rad: float) -> float:
@@ -229,17 +262,21 @@ class GpsRecord:
     satellites: int
     eph_m: float
 
+    _CHECKS = (
+        _TIME_CHECK,
+        _float_field("lat_deg", (-90.0, 90.0)),
+        _float_field("lon_deg", (-180.0, 180.0)),
+        _float_field("sog_mps", (0.0, MAX_BOAT_SPEED_MPS)),
+        _float_field("cog_rad"),
+        _float_field("vel_north_mps", _BOAT_VELOCITY),
+        _float_field("vel_east_mps", _BOAT_VELOCITY),
+        _integer_field("fix_type", 0, MAX_GPS_FIX_TYPE),
+        _integer_field("satellites", 0, 255),
+        _float_field("eph_m", (0.0, MAX_POSITION_ACCURACY_M)),
+    )
+
     def __post_init__(self) -> None:
-        _time(self)
-        _finite(self, "lat_deg", -90.0, 90.0)
-        _finite(self, "lon_deg", -180.0, 180.0)
-        _finite(self, "sog_mps", 0.0, MAX_BOAT_SPEED_MPS)
-        _finite(self, "cog_rad")
-        _finite(self, "vel_north_mps", -MAX_BOAT_SPEED_MPS, MAX_BOAT_SPEED_MPS)
-        _finite(self, "vel_east_mps", -MAX_BOAT_SPEED_MPS, MAX_BOAT_SPEED_MPS)
-        _integer(self, "fix_type", 0, MAX_GPS_FIX_TYPE)
-        _integer(self, "satellites", 0, 255)
-        _finite(self, "eph_m", 0.0, MAX_POSITION_ACCURACY_M)
+        _validate(self, self._CHECKS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -270,12 +307,16 @@ class AttitudeRecord:
     roll_rate_rps: float
     yaw_rate_rps: float
 
+    _CHECKS = (
+        _TIME_CHECK,
+        _float_field("roll_rad", (-math.pi, math.pi)),
+        _float_field("heading_rad"),
+        _float_field("roll_rate_rps", _ANGULAR_RATE),
+        _float_field("yaw_rate_rps", _ANGULAR_RATE),
+    )
+
     def __post_init__(self) -> None:
-        _time(self)
-        _finite(self, "roll_rad", -math.pi, math.pi)
-        _finite(self, "heading_rad")
-        _finite(self, "roll_rate_rps", -MAX_ANGULAR_RATE_RPS, MAX_ANGULAR_RATE_RPS)
-        _finite(self, "yaw_rate_rps", -MAX_ANGULAR_RATE_RPS, MAX_ANGULAR_RATE_RPS)
+        _validate(self, self._CHECKS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -298,10 +339,14 @@ class ApparentWindRecord:
     speed_mps: float
     angle_rad: float
 
+    _CHECKS = (
+        _TIME_CHECK,
+        _float_field("speed_mps", (0.0, MAX_WIND_SPEED_MPS)),
+        _float_field("angle_rad"),
+    )
+
     def __post_init__(self) -> None:
-        _time(self)
-        _finite(self, "speed_mps", 0.0, MAX_WIND_SPEED_MPS)
-        _finite(self, "angle_rad")
+        _validate(self, self._CHECKS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -329,11 +374,15 @@ class ActuatorCommandRecord:
     rudder_rad: float
     sheet_rad: float
 
+    _CHECKS = (
+        _TIME_CHECK,
+        _integer_field("frame", 0, MAX_FRAME),
+        _float_field("rudder_rad"),
+        _float_field("sheet_rad"),
+    )
+
     def __post_init__(self) -> None:
-        _time(self)
-        _integer(self, "frame", 0, MAX_FRAME)
-        _finite(self, "rudder_rad")
-        _finite(self, "sheet_rad")
+        _validate(self, self._CHECKS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -362,11 +411,15 @@ class ActuatorFeedbackRecord:
     sheet_rad: float
     sail_angle_rad: float
 
+    _CHECKS = (
+        _TIME_CHECK,
+        _float_field("rudder_rad", (-math.pi / 2.0, math.pi / 2.0)),
+        _float_field("sheet_rad", (-math.pi, math.pi)),
+        _float_field("sail_angle_rad", (-math.pi, math.pi)),
+    )
+
     def __post_init__(self) -> None:
-        _time(self)
-        _finite(self, "rudder_rad", -math.pi / 2.0, math.pi / 2.0)
-        _finite(self, "sheet_rad", -math.pi, math.pi)
-        _finite(self, "sail_angle_rad", -math.pi, math.pi)
+        _validate(self, self._CHECKS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -384,9 +437,10 @@ class FrameEndRecord:
     frame: int
     time_s: float
 
+    _CHECKS = (_integer_field("frame", 0, MAX_FRAME), _TIME_CHECK)
+
     def __post_init__(self) -> None:
-        _integer(self, "frame", 0, MAX_FRAME)
-        _time(self)
+        _validate(self, self._CHECKS)
 
 
 VehicleRecord = Union[
