@@ -391,52 +391,55 @@ def decode(message, config: VehicleLinkConfig = DEFAULT_CONFIG) -> VehicleRecord
 # ---------------------------------------------------------------------------------------------
 _QUANTISE_PACKER = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
 _QUANTISE_PARSER = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-_FLOAT32 = struct.Struct("<f")
 
 
-def _float32(value: float) -> float:
-    """A float as a ``float`` field of a MAVLink payload carries it (IEEE single, nearest)."""
-    return _FLOAT32.unpack(_FLOAT32.pack(value))[0]
+_FLOAT32S = {count: struct.Struct(f"<{count}f") for count in range(1, 5)}
+
+
+def _float32(*values: float) -> tuple[float, ...]:
+    """Floats as ``float`` fields of a MAVLink payload carry them (IEEE single, nearest), all
+    in one pack and unpack."""
+    layout = _FLOAT32S[len(values)]
+    return layout.unpack(layout.pack(*values))
 
 
 # The fields each decoder reads, with the values the receiving end unpacks from the payload:
 # the encoders' values, float fields rounded to float32 (struct "f", as pymavlink packs them).
 def _wire_gps(record: GpsRecord, config: VehicleLinkConfig) -> SimpleNamespace:
+    vn, ve, horiz_accuracy = _float32(record.vel_north_mps, record.vel_east_mps, record.eph_m)
     return SimpleNamespace(
         time_usec=_ticks(record.time_s, 1.0e6), ignore_flags=GPS_INPUT_IGNORED,
         fix_type=record.fix_type, lat=int(round(record.lat_deg * 1.0e7)),
-        lon=int(round(record.lon_deg * 1.0e7)), vn=_float32(record.vel_north_mps),
-        ve=_float32(record.vel_east_mps), horiz_accuracy=_float32(record.eph_m),
+        lon=int(round(record.lon_deg * 1.0e7)), vn=vn, ve=ve, horiz_accuracy=horiz_accuracy,
         satellites_visible=record.satellites)
 
 
 def _wire_attitude(record: AttitudeRecord, config: VehicleLinkConfig) -> SimpleNamespace:
-    return SimpleNamespace(
-        time_boot_ms=_ticks(record.time_s, 1.0e3), roll=_float32(record.roll_rad),
-        yaw=_float32(wrap_angle(record.heading_rad)), rollspeed=_float32(record.roll_rate_rps),
-        yawspeed=_float32(record.yaw_rate_rps))
+    roll, yaw, rollspeed, yawspeed = _float32(record.roll_rad, wrap_angle(record.heading_rad),
+                                              record.roll_rate_rps, record.yaw_rate_rps)
+    return SimpleNamespace(time_boot_ms=_ticks(record.time_s, 1.0e3), roll=roll, yaw=yaw,
+                           rollspeed=rollspeed, yawspeed=yawspeed)
 
 
 def _wire_wind(record: ApparentWindRecord, config: VehicleLinkConfig) -> SimpleNamespace:
-    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6),
-                           speed=_float32(record.speed_mps),
-                           angle=_float32(wrap_angle(record.angle_rad)))
+    speed, angle = _float32(record.speed_mps, wrap_angle(record.angle_rad))
+    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), speed=speed, angle=angle)
 
 
 def _wire_command(record: ActuatorCommandRecord, config: VehicleLinkConfig) -> SimpleNamespace:
     controls = [0.0] * 16
-    controls[RUDDER_CHANNEL] = _float32(
-        _clamp(record.rudder_rad / config.rudder_limit_rad, -1.0, 1.0))
-    controls[SHEET_CHANNEL] = _float32(_clamp(record.sheet_rad / config.sheet_max_rad, 0.0, 1.0))
+    controls[RUDDER_CHANNEL], controls[SHEET_CHANNEL] = _float32(
+        _clamp(record.rudder_rad / config.rudder_limit_rad, -1.0, 1.0),
+        _clamp(record.sheet_rad / config.sheet_max_rad, 0.0, 1.0))
     return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), controls=controls,
                            flags=record.frame << FRAME_SHIFT)
 
 
 def _wire_feedback(record: ActuatorFeedbackRecord, config: VehicleLinkConfig) -> SimpleNamespace:
     actuator = [0.0] * 32
-    actuator[RUDDER_CHANNEL] = _float32(record.rudder_rad)
-    actuator[SHEET_CHANNEL] = _float32(record.sheet_rad)
-    actuator[SAIL_ANGLE_CHANNEL] = _float32(record.sail_angle_rad)
+    (actuator[RUDDER_CHANNEL], actuator[SHEET_CHANNEL],
+     actuator[SAIL_ANGLE_CHANNEL]) = _float32(record.rudder_rad, record.sheet_rad,
+                                              record.sail_angle_rad)
     return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), active=FEEDBACK_ACTIVE_MASK,
                            actuator=actuator)
 
