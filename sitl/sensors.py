@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import abc
 import math
+import operator
 from collections import deque
 from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
@@ -621,6 +622,5 @@ class SensorSuite:
                              f"valid: {list(SENSOR_NAMES)}") from None
 
 
-def _release_order(entry: tuple) -> tuple:
-    """Sort key of a released entry (release_time, sample_time, order, measurement)."""
-    return entry[0], entry[1], entry[2]
+_release_order = operator.itemgetter(0, 1, 2)
+"""Sort key of a released entry (release_time, sample_time, order, measurement)."""

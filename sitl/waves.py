@@ -345,8 +345,10 @@ class WaveModel:
         self._phase_rows = np.vstack([frequencies, -self.wavenumbers, phases])
         self._point = np.array([0.0, 0.0, 1.0])
         self._theta = np.empty(count)
-        # trig = [sin theta, cos theta]; the table rows multiply it.
+        # trig = [sin theta, cos theta]; the table rows multiply it. Its halves, made once.
         self._trig = np.empty(2 * count)
+        self._sin_theta = self._trig[:count]
+        self._cos_theta = self._trig[count:]
         self._result = np.empty(8)
         self._cos_beta = math.cos(self.toward_rad)
         self._sin_beta = math.sin(self.toward_rad)
@@ -366,6 +368,7 @@ class WaveModel:
         # Views of rows (j, j + 1) as one (8, 2n) matrix, made once: one matmul per sample.
         self._row_pairs = [table[row:row + 2].reshape(8, 2 * count)
                            for row in range(table.shape[0] - 1)]
+        self._last_row = len(self._row_pairs) - 1
         self._gain = gain
 
     @property
@@ -424,14 +427,15 @@ class WaveModel:
         point = self._point
         point[0] = t
         point[1] = north * self._cos_beta + east * self._sin_beta
-        count = self._theta.size
         theta = self._theta
         np.dot(point, self._phase_rows, out=theta)
-        np.sin(theta, out=self._trig[:count])
-        np.cos(theta, out=self._trig[count:])
+        np.sin(theta, out=self._sin_theta)
+        np.cos(theta, out=self._cos_theta)
         relative = (self.toward_rad - heading) % _TWO_PI           # mu in [0, 2 pi)
         position = relative / self._direction_step
-        row = min(int(position), len(self._row_pairs) - 1)
+        row = int(position)
+        if row > self._last_row:
+            row = self._last_row
         weight = position - row
         np.dot(self._row_pairs[row], self._trig, out=self._result)
         x0, y0, k0, n0, x1, y1, k1, n1 = self._result.tolist()

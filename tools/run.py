@@ -182,16 +182,30 @@ class TimeSeries:
         g, nav, out = status.guidance, status.nav, status.output
         leg = g.leg_index if g is not None else 0
         leg = min(leg, len(waypoints) - 2)
-        xte_true = float(cross_track_error(s[0], s[1], waypoints[leg], waypoints[leg + 1]))
         sig = out.signals
+        kept = {
+            "t": t, "north": s[0], "east": s[1], "heel": s[2], "surge": s[4],
+            "rudder_cmd": out.rudder, "sail_angle_cmd": out.sail_angle,
+            "zone": g.zone if g else "none", "leg": leg,
+        }
+        cols = self.cols
+        for k in self.KEEP:
+            cols[k].append(kept[k])
+        self.max_heel = max(self.max_heel, abs(s[2]))
+        norm = sig.get("theta_norm")
+        if norm is not None and math.isfinite(norm):
+            low, high = self.theta_norm_range
+            self.theta_norm_range = (min(low, norm), max(high, norm))
+        if not self._fh:
+            return
+        # The CSV's other columns, computed only when there is a CSV to write.
+        xte_true = float(cross_track_error(s[0], s[1], waypoints[leg], waypoints[leg + 1]))
         row = {
-            "t": t, "north": s[0], "east": s[1], "heel": s[2], "heading": s[3], "surge": s[4],
-            "sway": s[5], "roll_rate": s[6], "yaw_rate": s[7],
-            "rudder_cmd": out.rudder, "rudder": sim.rudder.angle, "sheet_cmd": out.sheet,
-            "sheet": sim.sail.angle, "sail_angle_cmd": out.sail_angle,
+            **kept, "heading": s[3], "sway": s[5], "roll_rate": s[6], "yaw_rate": s[7],
+            "rudder": sim.rudder.angle, "sheet_cmd": out.sheet, "sheet": sim.sail.angle,
             "sail_angle": sim.apparent_wind.sail_angle,
-            "heading_ref": g.heading_ref if g else math.nan, "zone": g.zone if g else "none",
-            "leg": leg, "xte_est": g.cross_track_error if g else math.nan, "xte_true": xte_true,
+            "heading_ref": g.heading_ref if g else math.nan,
+            "xte_est": g.cross_track_error if g else math.nan, "xte_true": xte_true,
             "speed_ref": g.speed_ref if g else math.nan, "set_speed": g.set_speed if g else math.nan,
             "wind_speed": sim.env.wind_speed,
             "wind_from": toward_to_from(sim.env.wind_toward),
@@ -200,16 +214,8 @@ class TimeSeries:
             "lambda_gu": sig.get("lambda_gu", math.nan), "lambda_gr": sig.get("lambda_gr", math.nan),
             "failsafe": 1 if status.failsafe is not None else 0,
         }
-        for k in self.KEEP:
-            self.cols[k].append(row[k])
-        self.max_heel = max(self.max_heel, abs(s[2]))
-        norm = sig.get("theta_norm")
-        if norm is not None and math.isfinite(norm):
-            low, high = self.theta_norm_range
-            self.theta_norm_range = (min(low, norm), max(high, norm))
-        if self._fh:
-            self._csv.writerow([f"{row[c]:.6g}" if isinstance(row[c], float) else row[c]
-                                for c in COLUMNS])
+        self._csv.writerow([f"{row[c]:.6g}" if isinstance(row[c], float) else row[c]
+                            for c in COLUMNS])
 
     def close(self):
         if self._fh:
