@@ -200,9 +200,12 @@ class YachtPlant:
         """Build the derivative closure with every constant bound in a cell variable."""
         b = self.params
         sin, cos, atan2, sqrt = math.sin, math.cos, math.atan2, math.sqrt
-        sail_lookup = self.sail_table.lookup_function()
-        rudder_lookup = self.rudder_table.lookup_function()
-        keel_lookup = self.keel_table.lookup_function()
+        pi, two_pi, remainder = math.pi, 2.0 * math.pi, math.remainder
+        # The foil tables' lookups (sitl.tables.FoilTable.lookup_function) are inlined below, the
+        # same operations without a call and a tuple per lookup (12 lookups per RK4 step).
+        sail_rows, sail_inv_step, sail_last = self.sail_table.dense_table()
+        rudder_rows, rudder_inv_step, rudder_last = self.rudder_table.dense_table()
+        keel_rows, keel_inv_step, keel_last = self.keel_table.dense_table()
         hull_lookup = self.hull_table.lookup_function()
         # M^-1 (constant): row 0 is 1/(m + a11); rows 1..3 couple v, p, r.
         inv = self.inverse_mass_matrix
@@ -238,10 +241,10 @@ class YachtPlant:
         moving_roll = b.moving_mass_weight * b.moving_mass_max_offset  # m_w y_bmax, N m
         moving_yaw = b.moving_mass_weight * b.moving_mass_x  # m_w x_w, N m
 
-        def rhs(state, rudder, sheet, air_north, air_east, current_north, current_east,
-                wave_x, wave_y, wave_k, wave_n, moving_mass, detail):
-            """State derivative; air_* = true wind minus current (NED, m/s)."""
-            _, _, phi, psi, u, v, p, r = state
+        def rhs(phi, psi, u, v, p, r, rudder, sheet, air_north, air_east, current_north,
+                current_east, wave_x, wave_y, wave_k, wave_n, moving_mass, detail):
+            """State derivative (a tuple) at the state but the position (north and east, on
+            which nothing depends); air_* = true wind minus current (NED, m/s)."""
             cos_phi = cos(phi)
             sin_phi = sin(phi)
             cos_psi = cos(psi)
@@ -259,7 +262,20 @@ class YachtPlant:
                 delta_s = -sheet
             else:
                 delta_s = alpha_aw
-            cl, cd = sail_lookup(alpha_aw - delta_s)  # attack angle alpha_s (21)
+            # C_L, C_D at the attack angle alpha_s (21): odd and even, the table at |alpha_s|
+            attack = alpha_aw - delta_s
+            if attack > pi or attack < -pi:
+                attack = remainder(attack, two_pi)
+            position = (-attack if attack < 0.0 else attack) * sail_inv_step
+            index = int(position)
+            if index > sail_last:
+                index = sail_last
+            fraction = position - index
+            cl, cl_step, cd, cd_step = sail_rows[index]
+            cl += fraction * cl_step
+            if attack < 0.0:
+                cl = -cl
+            cd += fraction * cd_step
             # (15), (23): F_xs = L sin(a_aw) - D cos(a_aw), F_ys = L cos(a_aw) + D sin(a_aw),
             # with L, D = 1/2 rho A V^2 C and sin(a_aw) = awv/V, cos(a_aw) = -awu/V.
             k = sail_q * wind_speed
@@ -273,7 +289,19 @@ class YachtPlant:
             aru = -u + r * yr
             arv = -v - r * xr + p * zr
             alpha_ar = atan2(arv, -aru)
-            cl, cd = rudder_lookup(alpha_ar - rudder)
+            attack = alpha_ar - rudder
+            if attack > pi or attack < -pi:
+                attack = remainder(attack, two_pi)
+            position = (-attack if attack < 0.0 else attack) * rudder_inv_step
+            index = int(position)
+            if index > rudder_last:
+                index = rudder_last
+            fraction = position - index
+            cl, cl_step, cd, cd_step = rudder_rows[index]
+            cl += fraction * cl_step
+            if attack < 0.0:
+                cl = -cl
+            cd += fraction * cd_step
             k = rudder_q * sqrt(aru * aru + arv * arv)
             fxr = k * (cl * arv + cd * aru)  # F_xr = L_r sin(a_ar) - D_r cos(a_ar)
             fyr = k * (cd * arv - cl * aru)  # F_yr = L_r cos(a_ar) + D_r sin(a_ar)
@@ -283,8 +311,17 @@ class YachtPlant:
             # --- keel (26), (27): force on the boat F_k; on the LHS, D_k = -[F_k, r_k x F_k]
             aku = -u + r * yk
             akv = -v - r * xk + p * zk
-            alpha_k = atan2(akv, -aku)
-            cl, cd = keel_lookup(alpha_k)
+            alpha_k = atan2(akv, -aku)  # in [-pi, pi]: no wrap
+            position = (-alpha_k if alpha_k < 0.0 else alpha_k) * keel_inv_step
+            index = int(position)
+            if index > keel_last:
+                index = keel_last
+            fraction = position - index
+            cl, cl_step, cd, cd_step = keel_rows[index]
+            cl += fraction * cl_step
+            if alpha_k < 0.0:
+                cl = -cl
+            cd += fraction * cd_step
             k = keel_q * sqrt(aku * aku + akv * akv)
             fxk = k * (cl * akv + cd * aku)  # L_k sin(a_k) - D_k cos(a_k)
             fyk = k * (cd * akv - cl * aku)  # L_k cos(a_k) + D_k sin(a_k)
@@ -342,7 +379,7 @@ class YachtPlant:
             rhs_k = (mxs + mxr + mxk + mxh + wave_k + tau_roll_w - roll_damping - righting)
             rhs_n = (mzs + mzr + mzk + mzh + wave_n + tau_yaw_w - coriolis_n
                      - yaw_damping_moment)
-            derivative = [
+            derivative = (
                 u * cos_psi - v * sin_psi * cos_phi + current_north,  # (7) + current
                 u * sin_psi + v * cos_psi * cos_phi + current_east,  # (8) + current
                 p,  # (9)
@@ -351,7 +388,7 @@ class YachtPlant:
                 i11 * rhs_y + i12 * rhs_k + i13 * rhs_n,
                 i21 * rhs_y + i22 * rhs_k + i23 * rhs_n,
                 i31 * rhs_y + i32 * rhs_k + i33 * rhs_n,
-            ]
+            )
             if not detail:
                 return derivative
             return derivative, PlantOutputs(
@@ -429,11 +466,12 @@ class YachtPlant:
             ``[x_dot, y_dot, phi_dot, psi_dot, u_dot, v_dot, p_dot, r_dot]``.
         """
         wind_speed, wind_toward, current_north, current_east, wave_x, wave_y, wave_k, wave_n = env
-        return self._rhs(state, rudder, sheet,
-                         wind_speed * math.cos(wind_toward) - current_north,
-                         wind_speed * math.sin(wind_toward) - current_east,
-                         current_north, current_east, wave_x, wave_y, wave_k, wave_n,
-                         moving_mass, False)
+        _, _, phi, psi, u, v, p, r = state
+        return list(self._rhs(phi, psi, u, v, p, r, rudder, sheet,
+                              wind_speed * math.cos(wind_toward) - current_north,
+                              wind_speed * math.sin(wind_toward) - current_east,
+                              current_north, current_east, wave_x, wave_y, wave_k, wave_n,
+                              moving_mass, False))
 
     def step(self, state: Sequence[float], rudder: float, sheet: float, env: EnvSample,
              dt: float, moving_mass: float = 0.0) -> list[float]:
@@ -459,25 +497,27 @@ class YachtPlant:
         air_north = wind_speed * math.cos(wind_toward) - current_north
         air_east = wind_speed * math.sin(wind_toward) - current_east
         half = 0.5 * dt
+        # Nothing depends on the position (x0, x1): the stages pass the other six components,
+        # and only the final sums use the position rates a0..d0, a1..d1.
         x0, x1, x2, x3, x4, x5, x6, x7 = state
-        k1 = rhs(state, rudder, sheet, air_north, air_east, current_north, current_east,
-                 wave_x, wave_y, wave_k, wave_n, moving_mass, False)
-        a0, a1, a2, a3, a4, a5, a6, a7 = k1
-        k2 = rhs((x0 + half * a0, x1 + half * a1, x2 + half * a2, x3 + half * a3,
-                  x4 + half * a4, x5 + half * a5, x6 + half * a6, x7 + half * a7),
-                 rudder, sheet, air_north, air_east, current_north, current_east,
-                 wave_x, wave_y, wave_k, wave_n, moving_mass, False)
-        b0, b1, b2, b3, b4, b5, b6, b7 = k2
-        k3 = rhs((x0 + half * b0, x1 + half * b1, x2 + half * b2, x3 + half * b3,
-                  x4 + half * b4, x5 + half * b5, x6 + half * b6, x7 + half * b7),
-                 rudder, sheet, air_north, air_east, current_north, current_east,
-                 wave_x, wave_y, wave_k, wave_n, moving_mass, False)
-        c0, c1, c2, c3, c4, c5, c6, c7 = k3
-        k4 = rhs((x0 + dt * c0, x1 + dt * c1, x2 + dt * c2, x3 + dt * c3,
-                  x4 + dt * c4, x5 + dt * c5, x6 + dt * c6, x7 + dt * c7),
-                 rudder, sheet, air_north, air_east, current_north, current_east,
-                 wave_x, wave_y, wave_k, wave_n, moving_mass, False)
-        d0, d1, d2, d3, d4, d5, d6, d7 = k4
+        a0, a1, a2, a3, a4, a5, a6, a7 = rhs(
+            x2, x3, x4, x5, x6, x7,
+            rudder, sheet, air_north, air_east, current_north, current_east,
+            wave_x, wave_y, wave_k, wave_n, moving_mass, False)
+        b0, b1, b2, b3, b4, b5, b6, b7 = rhs(
+            x2 + half * a2, x3 + half * a3, x4 + half * a4, x5 + half * a5, x6 + half * a6,
+            x7 + half * a7,
+            rudder, sheet, air_north, air_east, current_north, current_east,
+            wave_x, wave_y, wave_k, wave_n, moving_mass, False)
+        c0, c1, c2, c3, c4, c5, c6, c7 = rhs(
+            x2 + half * b2, x3 + half * b3, x4 + half * b4, x5 + half * b5, x6 + half * b6,
+            x7 + half * b7,
+            rudder, sheet, air_north, air_east, current_north, current_east,
+            wave_x, wave_y, wave_k, wave_n, moving_mass, False)
+        d0, d1, d2, d3, d4, d5, d6, d7 = rhs(
+            x2 + dt * c2, x3 + dt * c3, x4 + dt * c4, x5 + dt * c5, x6 + dt * c6, x7 + dt * c7,
+            rudder, sheet, air_north, air_east, current_north, current_east,
+            wave_x, wave_y, wave_k, wave_n, moving_mass, False)
         sixth = dt / 6.0
         heading = x3 + sixth * (a3 + 2.0 * (b3 + c3) + d3)
         if heading > math.pi or heading < -math.pi:
@@ -513,7 +553,8 @@ class YachtPlant:
         PlantOutputs
         """
         wind_speed, wind_toward, current_north, current_east, wave_x, wave_y, wave_k, wave_n = env
-        _, outputs = self._rhs(state, rudder, sheet,
+        _, _, phi, psi, u, v, p, r = state
+        _, outputs = self._rhs(phi, psi, u, v, p, r, rudder, sheet,
                                wind_speed * math.cos(wind_toward) - current_north,
                                wind_speed * math.sin(wind_toward) - current_east,
                                current_north, current_east, wave_x, wave_y, wave_k, wave_n,

@@ -113,10 +113,10 @@ class FoilTable:
         self.step = math.pi / intervals  # rad
         self._intervals = intervals
         self._inv_step = intervals / math.pi
-        self._cl_base = [float(c) for c in dense_cl[:-1]]
-        self._cl_slope = [float(c) for c in np.diff(dense_cl)]
-        self._cd_base = [float(c) for c in dense_cd[:-1]]
-        self._cd_slope = [float(c) for c in np.diff(dense_cd)]
+        # One row per interval i of the dense grid: (C_L, dC_L, C_D, dC_D), the values at its
+        # start and the increments to its end (one index and one unpack per lookup).
+        self._rows = list(zip(dense_cl[:-1].tolist(), np.diff(dense_cl).tolist(),
+                              dense_cd[:-1].tolist(), np.diff(dense_cd).tolist()))
         self._lookup = self.lookup_function()
 
     def direct(self, alpha: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -146,37 +146,34 @@ class FoilTable:
         """
         return self._lookup(alpha)
 
+    def dense_table(self) -> tuple[list, float, int]:
+        """The dense table over [0, pi] for a lookup inlined in a hot path (``sitl.plant``):
+        ``(rows, 1 / step, last)``, rows[i] = (C_L, dC_L, C_D, dC_D) of interval i, last = the
+        index of the last interval. A lookup is exactly that of :meth:`lookup_function`."""
+        return self._rows, self._inv_step, self._intervals - 1
+
     def lookup_function(self) -> Callable[[float], tuple[float, float]]:
         """A closure ``f(alpha) -> (cl, cd)`` equal to :meth:`coefficients`, for the hot path.
 
         The closure holds the tables in cell variables, so a call costs no attribute lookups.
+        C_L is odd and C_D even in alpha (the module docstring): the table's half at |alpha|.
         """
         pi = math.pi
         two_pi = 2.0 * math.pi
         remainder = math.remainder
-        inv_step = self._inv_step
-        last = self._intervals - 1
-        cl_base, cl_slope = self._cl_base, self._cl_slope
-        cd_base, cd_slope = self._cd_base, self._cd_slope
+        rows, inv_step, last = self.dense_table()
 
         def lookup(alpha: float) -> tuple[float, float]:
             if alpha > pi or alpha < -pi:
                 alpha = remainder(alpha, two_pi)
-            if alpha < 0.0:
-                position = -alpha * inv_step
-                index = int(position)
-                if index > last:
-                    index = last
-                fraction = position - index
-                return (-(cl_base[index] + fraction * cl_slope[index]),
-                        cd_base[index] + fraction * cd_slope[index])
-            position = alpha * inv_step
+            position = (-alpha if alpha < 0.0 else alpha) * inv_step
             index = int(position)
             if index > last:
                 index = last
             fraction = position - index
-            return (cl_base[index] + fraction * cl_slope[index],
-                    cd_base[index] + fraction * cd_slope[index])
+            cl, cl_step, cd, cd_step = rows[index]
+            cl += fraction * cl_step
+            return (-cl if alpha < 0.0 else cl), cd + fraction * cd_step
 
         return lookup
 
