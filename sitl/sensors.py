@@ -301,7 +301,8 @@ class _Channel(abc.ABC):
         self.enabled = enabled
         self.next_index = 0
         self.next_sample_time = math.inf  # set by start()
-        self.queue: deque = deque()       # (release_time, sample_time, measurement), FIFO
+        # FIFO of (release_time, sample_time, ORDER, measurement): released as they are.
+        self.queue: deque = deque()
         self._generator = generator
         self._block_size = NOISE_BLOCK_SAMPLES * max(self.NORMALS_PER_SAMPLE, 1)
         self._normals: list[float] = []
@@ -328,17 +329,17 @@ class _Channel(abc.ABC):
         """Release queued measurements and take every sample due up to ``horizon``."""
         queue = self.queue
         while queue and queue[0][0] <= horizon:
-            release_time, sample_time, measurement = queue.popleft()
-            released.append((release_time, sample_time, self.ORDER, measurement))
+            released.append(queue.popleft())
         while self.next_sample_time <= horizon:
             sample_time = self.next_sample_time
             measurement = self.measure(sample_time, state, env, plant_outputs)
             if self.enabled:
                 release_time = sample_time + self.latency_s
+                entry = (release_time, sample_time, self.ORDER, measurement)
                 if release_time <= horizon:
-                    released.append((release_time, sample_time, self.ORDER, measurement))
+                    released.append(entry)
                 else:
-                    queue.append((release_time, sample_time, measurement))
+                    queue.append(entry)
             self.next_index += 1
             self.next_sample_time = self.next_index / self.rate_hz
 
