@@ -22,7 +22,7 @@ from collections import namedtuple
 
 from .dialect import sailboat as mavlink
 from .vehicle_link import (DECODE_ERRORS, DEFAULT_CONFIG, InvalidRecordError, VehicleLinkConfig,
-                           contract_decoders)
+                           contract_decoders, frame_checksum as _checksum)
 
 #: MAVLink 2 header after the start marker: length, incompat flags, compat flags, sequence,
 #: system id, component id, message id (24 bits, low 16 then high 8).
@@ -34,25 +34,6 @@ _MARKER_V2 = mavlink.PROTOCOL_MARKER_V2
 _CRC = struct.Struct("<H")
 #: What a decoder raises on content that makes no valid record.
 _REJECTED = (InvalidRecordError,) + DECODE_ERRORS
-
-
-def _checksum_without_objects():
-    """pymavlink's own C checksum (its dependency ``fastcrc``), or None without it."""
-    try:
-        from fastcrc.crc16 import mcrf4xx
-    except ImportError:
-        return None
-    return mcrf4xx
-
-
-_MCRF4XX = _checksum_without_objects()
-
-
-def _checksum(data: bytes) -> int:
-    """The frame checksum (CRC-16/MCRF4XX) of ``data``, as pymavlink's ``x25crc`` computes it."""
-    if _MCRF4XX is not None:
-        return _MCRF4XX(data, 0xFFFF)
-    return mavlink.x25crc(data).crc
 
 
 def _field_reader(message_type):

@@ -179,6 +179,26 @@ _CRC = struct.Struct("<H")
 _LAYOUTS: dict = {}
 
 
+def _checksum_without_objects():
+    """pymavlink's own C checksum (its dependency ``fastcrc``), or None without it."""
+    try:
+        from fastcrc.crc16 import mcrf4xx
+    except ImportError:
+        return None
+    return mcrf4xx
+
+
+_MCRF4XX = _checksum_without_objects()
+
+
+def frame_checksum(data: bytes) -> int:
+    """The frame checksum (CRC-16/MCRF4XX) of ``data``, as pymavlink's ``x25crc`` computes it
+    (without its object when pymavlink has its C checksum)."""
+    if _MCRF4XX is not None:
+        return _MCRF4XX(data, 0xFFFF)
+    return mavlink.x25crc(data).crc
+
+
 def _layout(message_type):
     """(scalar fields getter or None, [(name, array length)]) of a message type, in wire order;
     None for a type with text fields (pymavlink converts those as it packs)."""
@@ -220,9 +240,8 @@ def pack_message(message: mavlink.MAVLink_message, mav: mavlink.MAVLink) -> byte
     msg_id = message.id
     header = _HEADER_V2.pack(253, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
                              msg_id & 0xFFFF, msg_id >> 16)
-    crc = mavlink.x25crc(header[1:] + payload)
-    crc.accumulate(bytes((message.crc_extra,)))
-    return header + payload + _CRC.pack(crc.crc)
+    crc = frame_checksum(header[1:] + payload + bytes((message.crc_extra,)))
+    return header + payload + _CRC.pack(crc)
 
 
 def pack(record: VehicleRecord, mav: mavlink.MAVLink,
@@ -585,6 +604,7 @@ __all__ = [
     "decode",
     "decode_or_raise",
     "encode",
+    "frame_checksum",
     "is_contract_message",
     "pack",
     "pack_message",
