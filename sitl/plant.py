@@ -28,7 +28,9 @@ Waves: ``env.wave_x, wave_y, wave_k, wave_n`` (body-frame surge/sway forces and 
 are added to tau.
 
 Performance: the derivative is a closure over precomputed constants (M^-1 included) written in
-scalar ``math``; the foil and hull tables are dense linear tables (``sitl.tables``).
+scalar ``math``; the foil and hull tables are dense linear tables (``sitl.tables``), the foils'
+looked up inline in the derivative (``FoilTable.dense_table``; the same operations as
+``FoilTable.lookup_function``, tests/test_plant.py compares them).
 """
 from __future__ import annotations
 

@@ -284,3 +284,40 @@ def test_rk4_step_converges(plant):
 
     coarse, fine = run(DT), run(DT / 4.0)
     assert np.max(np.abs(coarse - fine)) < 1e-4
+
+
+def test_the_derivative_s_inlined_foil_lookups_are_the_tables(params, plant):
+    """The derivative looks the foil tables up inline (sitl.plant, FoilTable.dense_table): the
+    lift and drag behind its forces are FoilTable.coefficients at the attack angles."""
+    import random
+
+    rng = random.Random(17)
+    b = params
+
+    def coefficients_behind(force_x, force_y, inflow_angle, q_speed2):
+        # F_x = q V^2 (C_L sin a - C_D cos a), F_y = q V^2 (C_D sin a + C_L cos a), (15), (23)
+        s, c = math.sin(inflow_angle), math.cos(inflow_angle)
+        return (force_x * s + force_y * c) / q_speed2, (force_y * s - force_x * c) / q_speed2
+
+    for _ in range(300):
+        state = [0.0, 0.0, rng.uniform(-0.6, 0.6), rng.uniform(-4, 4), rng.uniform(-1, 6),
+                 rng.uniform(-1, 1), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)]
+        env = EnvSample(rng.uniform(1, 15), rng.uniform(-4, 4))
+        rudder = rng.uniform(-1.0, 1.0)
+        out = plant.outputs(state, rng.uniform(-0.2, math.pi / 2), env, rudder=rudder)
+        _, _, _, _, u, v, p, r = state
+        sail_q = 0.5 * b.air_density * b.sail_area * out.apparent_wind_speed ** 2
+        got = coefficients_behind(out.sail_force_x, out.sail_force_y, out.apparent_wind_angle,
+                                  sail_q)
+        assert got == pytest.approx(plant.sail_table.coefficients(out.sail_attack_angle),
+                                    rel=1e-9, abs=1e-9)
+        for table, area, x, y, z, inflow, attack, fx, fy in (
+                (plant.rudder_table, b.rudder_area, b.rudder_x, b.rudder_y, b.rudder_z,
+                 out.rudder_inflow_angle, out.rudder_inflow_angle - rudder,
+                 out.rudder_force_x, out.rudder_force_y),
+                (plant.keel_table, b.keel_area, b.keel_x, b.keel_y, b.keel_z,
+                 out.keel_attack_angle, out.keel_attack_angle,
+                 out.keel_force_x, out.keel_force_y)):
+            speed2 = (-u + r * y) ** 2 + (-v - r * x + p * z) ** 2
+            got = coefficients_behind(fx, fy, inflow, 0.5 * b.water_density * area * speed2)
+            assert got == pytest.approx(table.coefficients(attack), rel=1e-9, abs=1e-9)
