@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import abc
 import math
+import operator
 from collections import deque
 from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
@@ -300,7 +301,8 @@ class _Channel(abc.ABC):
         self.enabled = enabled
         self.next_index = 0
         self.next_sample_time = math.inf  # set by start()
-        self.queue: deque = deque()       # (release_time, sample_time, measurement), FIFO
+        # FIFO of (release_time, sample_time, ORDER, measurement): released as they are.
+        self.queue: deque = deque()
         self._generator = generator
         self._block_size = NOISE_BLOCK_SAMPLES * max(self.NORMALS_PER_SAMPLE, 1)
         self._normals: list[float] = []
@@ -327,17 +329,17 @@ class _Channel(abc.ABC):
         """Release queued measurements and take every sample due up to ``horizon``."""
         queue = self.queue
         while queue and queue[0][0] <= horizon:
-            release_time, sample_time, measurement = queue.popleft()
-            released.append((release_time, sample_time, self.ORDER, measurement))
+            released.append(queue.popleft())
         while self.next_sample_time <= horizon:
             sample_time = self.next_sample_time
             measurement = self.measure(sample_time, state, env, plant_outputs)
             if self.enabled:
                 release_time = sample_time + self.latency_s
+                entry = (release_time, sample_time, self.ORDER, measurement)
                 if release_time <= horizon:
-                    released.append((release_time, sample_time, self.ORDER, measurement))
+                    released.append(entry)
                 else:
-                    queue.append((release_time, sample_time, measurement))
+                    queue.append(entry)
             self.next_index += 1
             self.next_sample_time = self.next_index / self.rate_hz
 
@@ -621,6 +623,5 @@ class SensorSuite:
                              f"valid: {list(SENSOR_NAMES)}") from None
 
 
-def _release_order(entry: tuple) -> tuple:
-    """Sort key of a released entry (release_time, sample_time, order, measurement)."""
-    return entry[0], entry[1], entry[2]
+_release_order = operator.itemgetter(0, 1, 2)
+"""Sort key of a released entry (release_time, sample_time, order, measurement)."""
