@@ -68,6 +68,7 @@ _LIGHT_HELD_IN_S = 240.0
 # averaged over this long (a few wave groups, and several of the boat's own speed responses), s.
 _FOOT_TAU = 60.0
 _ON_BOARD = math.radians(10.0)          # bow within this of the upwind board: on it
+_BOARDS_CACHED = 8                      # _boards values kept (a step asks with 2-3 winds)
 
 
 
@@ -86,8 +87,7 @@ class Seamanship:
     def __init__(self, params, polar: SpeedPolar | None = None) -> None:
         self.params = params
         self.polar = polar if polar is not None else SpeedPolar.from_yaml()
-        self._boards_key = None         # the wind and parameters of _boards_value
-        self._boards_value = None
+        self._boards_cache = {}         # (wind, polar, parameters) -> _boards' value
         self.reset()
 
     def reset(self, keep_footing: bool = False) -> None:
@@ -109,10 +109,13 @@ class Seamanship:
     def _boards(self, true_wind_speed: float) -> tuple:
         """(upwind board angle, downwind board angle, close-hauled polar speed) in this wind,
         computed once per wind value, polar and parameter set: guidance and this module ask
-        for them several times per control step with the same estimate."""
+        for them several times per control step, with two or three wind estimates (the
+        guidance's filtered one, the navigation's), so a few are kept."""
         p = self.params
         key = (true_wind_speed, id(self.polar), p.vmg_boards, p.no_go_angle, p.dead_run_angle)
-        if key != self._boards_key:
+        cache = self._boards_cache
+        value = cache.get(key)
+        if value is None:
             if not p.vmg_boards:
                 up, down = p.no_go_angle, p.dead_run_angle
             else:
@@ -120,9 +123,10 @@ class Seamanship:
                 up = best if best > p.no_go_angle else p.no_go_angle
                 best = math.pi - self.polar.best_vmg_angle(true_wind_speed, upwind=False)
                 down = best if best > p.dead_run_angle else p.dead_run_angle
-            self._boards_key = key
-            self._boards_value = (up, down, self.polar.speed(true_wind_speed, up))
-        return self._boards_value
+            if len(cache) >= _BOARDS_CACHED:
+                cache.clear()
+            value = cache[key] = (up, down, self.polar.speed(true_wind_speed, up))
+        return value
 
     def upwind_board_angle(self, true_wind_speed: float) -> float:
         """Angle off the wind of the upwind zigzag boards, rad: theta_max, or the polar's best
