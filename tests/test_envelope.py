@@ -23,18 +23,10 @@ SPEC = os.path.join(ROOT, "missions", "campaigns", "ci_envelope.yaml")
 
 #: (controller, wind speed m/s, wind FROM deg) -> the envelope criteria the run misses today.
 KNOWN_MISSES = {
-    # Dead upwind in 13.5 m/s and a sea state 6: the heel limit (FDSC_HEEL_P 8) takes drive away
-    # close-hauled, and the polar's time is that of the best sheet with no heel limit: 2.06 times
-    # it (1.75 with the first heel gains, which let the mean heel reach 26 deg).
-    # And since the sheet is eased ahead of a bear-away (docs/controller.md#ease-ahead), also
-    # through the end of a tack, the corridor: 74 m at the widest (43 m before), the boat slower
-    # out of its tacks in a sea state 6; over the envelope campaign the easing is a net gain.
-    ("paper", 13.5, 0.0): {"time leg0", "corridor leg0"},
-    # 45 deg to port of dead upwind in 13.5 m/s, the same: 2.05 times the polar's time (1.82).
-    ("paper", 13.5, 315.0): {"time leg0"},
-    # A leg 45 deg off the wind in light air: zigzagged on the 53 deg boards; the first board
-    # overshoots d_c1 + 15 m by about 1 m before its first tack has the speed.
-    ("paper", 4.5, 45.0): {"corridor leg0"},
+    # The paper controller's three known misses (dead upwind and 45 deg off it in 13.5 m/s and
+    # a sea state 6: 2.05-2.06 times the polar's time and a 74 m board; a 4.5 m/s first board
+    # 1 m outside the corridor) went with footing in a seaway and tacks that go on once past
+    # the wind (docs/seamanship.md#footing).
     # The baseline sails ArduPilot's fixed 45 deg no-go boards; upwind (and with its 10 m tack
     # corridor) it needs 2.0-2.1 times the polar's time on the best boards. (In 4.5 m/s it met
     # the time once the irons recovery sheeted in early in light air: docs/seamanship.md#irons.)
