@@ -18,7 +18,8 @@ sheet ease fraction for the controller (``GuidanceOutput.sail_ease``):
     or more over that time.
 ``irons``
     heading ``theta_max + irons_bear_away`` off the wind on the side the bow is on when irons
-    are detected (kept: a seaway swings the bow about the wind), sheet fully eased; going astern
+    are detected (within HEAD_TO_WIND of the wind: the side the guidance asks for; kept: a
+    seaway swings the bow about the wind), sheet fully eased; going astern
     the core reverses the helm. Once the bow is out of the cone, on either side, building on
     that side.
 ``building``
@@ -30,7 +31,11 @@ Tacks: :meth:`tack_speed` is the speed a tack needs, ``tack_speed_ratio`` of the
 close-hauled speed in the present wind, never below ``tack_min_speed``. :meth:`tack_started`
 arms a watch; the tack is complete once the bow has crossed the wind onto the new side, and has
 failed if the boat gets into irons first or ``tack_timeout`` passes (:attr:`tack_failed`): the
-guidance then goes back to the old board (and recovers from irons on it).
+guidance then goes back to the old board (and recovers from irons on it). A tack that stalls with
+the bow HEAD_TO_WIND or more onto the new side has not failed: the boat stays on the new board.
+
+Footing (:meth:`foot_angle`, SAIL_FOOT_MAX): the speed on the upwind boards against the polar's,
+low-passed; while it is below SAIL_FOOT_RATIO the zigzag boards lie further off the wind.
 
 Events (the process reports each by STATUSTEXT): ``irons`` (detected, recovering on a side),
 ``irons_recovered``, ``tack_failed``.
