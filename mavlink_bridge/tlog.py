@@ -16,6 +16,7 @@ download), so a crash loses at most that much.
 """
 from __future__ import annotations
 
+import logging
 import os
 import re
 import struct
@@ -28,6 +29,7 @@ _NAME = re.compile(r"^(\d{8})\.tlog$")
 _NOT_LOGGED = 120
 _MAGIC_V2, _MAGIC_V1 = 0xFD, 0xFE
 _STAMP = struct.Struct(">Q")
+_log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -96,10 +98,7 @@ class TelemetryLog:
     def _prune(self) -> None:
         logs = self.logs()
         for old in logs[:max(0, len(logs) - self.keep)]:
-            try:
-                os.remove(old.path)
-            except OSError:
-                pass
+            self._remove(old.path)
 
     def record(self, frame: bytes) -> None:
         """Append one frame with the time now (a link's ``recorder`` callback)."""
@@ -150,13 +149,22 @@ class TelemetryLog:
         """Delete every log but the one being written (``LOG_ERASE``); how many were deleted."""
         deleted = 0
         for log in self.logs():
-            if log.number != self._number:
-                try:
-                    os.remove(log.path)
-                    deleted += 1
-                except OSError:
-                    pass
+            if log.number != self._number and self._remove(log.path):
+                deleted += 1
         return deleted
+
+    @staticmethod
+    def _remove(path: str) -> bool:
+        """Delete one log file; whether this call deleted it. A file that cannot be deleted
+        (permissions, a read-only medium) is kept and said in the log: logging goes on."""
+        try:
+            os.remove(path)
+        except FileNotFoundError:
+            return False                # already gone (another process, the user)
+        except OSError as exc:
+            _log.warning("onboard log: could not delete %s (%s); it is kept", path, exc)
+            return False
+        return True
 
     def close(self) -> None:
         if self._fh is not None:
