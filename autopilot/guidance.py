@@ -178,6 +178,11 @@ class GuidanceParams:
         doc="on crosswind legs, keep the ILOS heading out of the no-go and dead-run cones (never "
             "closer to the wind or the dead run than theta_max, vartheta_max, or the leg) "
             "(docs/guidance.md#param-ilos-nogo-clamp)")
+    run_clamp_angle: float = tunable(
+        15.0, "deg", 0.0, 85.0, name="ILOS_RUN_DEG",
+        doc="on crosswind legs, the closest the ILOS heading comes to the dead run (with "
+            "ILOS_NOGO_CLAMP), at most vartheta_max: a broad reach may steer into the dead-run "
+            "cone to hold its line, short of sailing by the lee (docs/guidance.md#param-ilos-run-deg)")
     tack_min_speed: float = tunable(
         1.0, "m/s", 0.0, 10.0, name="TACK_MIN_SPD",
         doc="floor of the tack speed: no tack (bow through the wind) below the larger of this and "
@@ -188,6 +193,11 @@ class GuidanceParams:
         doc="a tack is only started at a speed U of at least this fraction of the polar's close-"
             "hauled speed in the present true wind (autopilot/polar.yaml) "
             "(docs/guidance.md#param-tack-spd-ratio)")
+    wear_wait: float = tunable(
+        40.0, "s", 0.0, 600.0, name="TACK_WEAR_TIME",
+        doc="on a crosswind leg, a tack that has waited this long for the tack speed is given up: "
+            "the boat wears ship (bears away through the dead run, a gybe), which needs no way "
+            "on; 0 = wait for the speed however long (docs/guidance.md#param-tack-wear-time)")
     tack_foot_angle: float = tunable(
         10.0, "deg", 0.0, 30.0, name="TACK_FOOT_DEG",
         doc="on a crosswind leg, while a tack is wanted but the boat is below the tack speed, it "
@@ -255,14 +265,22 @@ class GuidanceParams:
             "over the bow); 0: the printed form, the COURSE at theta_max "
             "(docs/guidance.md#param-sail-cone-hdg)")
     maneuver_lead_time: float = tunable(
-        4.0, "s", 0.0, 30.0, name="TACK_LEAD",
-        doc="the Schmitt trigger (24)/(26) acts on the cross-track error predicted this far ahead, "
-            "y_e + T dy_e/dt; 0 = the printed trigger on y_e (docs/guidance.md#param-tack-lead)")
-    maneuver_lead_max: float = tunable(
-        15.0, "s", 0.0, 60.0, name="TACK_LEAD_MAX",
-        doc="the lead time is learned from the tacks and gybes sailed (how far the boat went on "
-            "out after each), between TACK_LEAD and this; = TACK_LEAD: not learned "
-            "(docs/guidance.md#param-tack-lead)")
+        2.0, "s", 0.0, 30.0, name="TACK_LEAD",
+        doc="the Schmitt trigger (24)/(26) acts on the cross-track error the boat reaches once it "
+            "has turned: y_e + T dy_e/dt + the arc of TACK_RADIUS / GYBE_RADIUS; T covers the "
+            "turn getting going; 0 with both radii 0 = the printed trigger on y_e "
+            "(docs/guidance.md#param-tack-radius)")
+    tack_radius: float = tunable(
+        15.0, "m", 0.0, 200.0, name="TACK_RADIUS",
+        doc="turn radius of a tack in the trigger's prediction: the boat goes on out by "
+            "R (1 - cos phi), phi its course's angle to the path (docs/guidance.md#param-tack-radius)")
+    gybe_radius: float = tunable(
+        18.0, "m", 0.0, 200.0, name="GYBE_RADIUS",
+        doc="the same for a gybe (docs/guidance.md#param-tack-radius)")
+    maneuver_radius_learn: bool = tunable(
+        True, "bool", name="TACK_RAD_LEARN",
+        doc="learn the two radii from the manoeuvres sailed (the excursion after each), within "
+            "0.5-2 times their set values (docs/guidance.md#param-tack-radius)")
     turn_rate: float = tunable(
         7.0, "deg/s", 0.0, 60.0, name="WP_TURN_RATE",
         doc="turn anticipation onto a crosswind leg: the leg is left R tan(theta/2) before its end, "

@@ -22,13 +22,52 @@ FINISH_FLOOR_FRACTION = 0.5
 # ---------------------------------------------------------------------------------------------
 # Composite ILOS (the paper)
 # ---------------------------------------------------------------------------------------------
-#: The lead learning's watch (TACK_LEAD_MAX): the excursion has peaked once |y_e| is this far
-#: back from its farthest, m; it is given up after this long, s; and not learned from a
-#: manoeuvre that started at a lateral speed under this, m/s.
+#: The turn radius learning's watch (TACK_RAD_LEARN): the excursion has peaked once |y_e| is
+#: this far back from its farthest, m; it is given up after this long, s; a manoeuvre is learned
+#: from only if its board crossed the path at 37 deg or more (1 - cos = 0.2: on a shallower board
+#: the arc term is a few metres and the excursion says little about the radius); the radius moves
+#: this fraction of the way to each observation, and stays within these multiples of its start.
 _LEAD_PEAK_DROP = 1.0
 _LEAD_WATCH_MAX = 60.0
-_LEAD_WEIGHT = 0.75
-_LEAD_MIN_RATE = 1.0
+_ARC_MIN = 0.2
+_RADIUS_WEIGHT = 0.5
+_RADIUS_RANGE = (0.5, 2.0)
+#: The arc term fades out below this |sin| of the course's angle to the path: a boat heading back
+#: along the path (near 180 deg) has no defined outward side.
+_ARC_SIN_FULL = 0.5
+#: Wearing ship (TACK_WEAR_TIME), the heading asked for is this far ahead of the bow, away from
+#: the wind: a turn the heading controller makes at its full rate.
+_WEAR_STEP = math.radians(60.0)
+
+
+def maneuver_excursion(lateral_rate: float, along_rate: float, lead_time: float,
+                       radius: float) -> float:
+    """How far the boat goes on across the path after the trigger of a tack or gybe, m (signed:
+    the direction it is moving across the path).
+
+    ``lead_time * lateral_rate`` while the turn gets going (TACK_LEAD), plus the arc of a turn of
+    ``radius`` from the present course to parallel with the path, ``radius * (1 - cos phi)``
+    with phi the course's angle to the path (TACK_RADIUS, GYBE_RADIUS; not in the paper; fitted
+    on 130 tacks and gybes over 4-14 m/s, docs/guidance.md#param-tack-radius).
+
+    Parameters
+    ----------
+    lateral_rate, along_rate : float
+        Over-ground velocity across and along the path, m/s.
+    lead_time : float
+        s.
+    radius : float
+        m.
+    """
+    speed = math.hypot(lateral_rate, along_rate)
+    if speed <= 0.0:
+        return 0.0
+    sin_phi = abs(lateral_rate) / speed
+    arc = radius * (1.0 - along_rate / speed)
+    if sin_phi < _ARC_SIN_FULL:
+        arc *= sin_phi / _ARC_SIN_FULL
+    return lead_time * lateral_rate + (arc if lateral_rate >= 0.0 else -arc)
+
 
 class CompositeILOS(GuidanceBase):
     """The paper's composite ILOS guidance: crosswind ILOS, upwind and downwind zigzags.
@@ -49,7 +88,7 @@ class CompositeILOS(GuidanceBase):
       bounded by |y_e|/Delta, well inside stability at any control period). y_int integrates only
       on crosswind stretches (it is meaningless while zigzagging).
     * upwind: zeta from the Schmitt trigger (24) with d_c1 on the cross-track error predicted
-      ``maneuver_lead_time`` ahead, at most one flip per ``min_maneuver_interval`` and none below
+      the manoeuvre's excursion ahead (``maneuver_excursion``), at most one flip per ``min_maneuver_interval`` and none below
       ``tack_min_speed``; psi_d = wrap(psi_tw + pi) - zeta theta (25) without its -beta_s term
       (``cone_on_heading``), theta = theta_max except for the board on the leg's side of the wind
       when the leg lies within ``zigzag_min_crossing`` of the cone edge or in the hysteresis band
@@ -69,12 +108,15 @@ class CompositeILOS(GuidanceBase):
         self._y_int = 0.0                   # y_int of (19), m
         self._clamp_side = [0, 0]           # side of the no-go / dead-run clamp (+-1, 0 = off)
         self._last_maneuver_time = -math.inf   # s, guidance time of the last tack or gybe
-        # Learned lead of the trigger, s, per zone (TACK_LEAD_MAX), and the manoeuvre watched for
-        # it: (zone, side it was heading out to, side * y_e at the start, side * dy_e/dt then,
-        # the farthest side * y_e since, start time).
-        self._lead = {"upwind": self.params.maneuver_lead_time,
-                      "downwind": self.params.maneuver_lead_time}
+        # Turn radius of the trigger's prediction, m, per zone (TACK_RADIUS, GYBE_RADIUS, learned
+        # with TACK_RAD_LEARN), and the manoeuvre watched for it: (zone, side it was heading out
+        # to, side * y_e at the start, side * dy_e/dt then, 1 - cos of its course's angle to the
+        # path then, the farthest side * y_e since, start time).
+        self._radius = {"upwind": self.params.tack_radius,
+                        "downwind": self.params.gybe_radius}
         self._lead_watch = None
+        self._wear_wait = 0.0               # s a crosswind tack has been wanted (TACK_WEAR_TIME)
+        self._wearing = False               # wearing ship instead of that tack
         self._tacks = 0
         self._gybes = 0
 
@@ -141,7 +183,8 @@ class CompositeILOS(GuidanceBase):
         discontinuity = first or switched or zone_changed
         psi_tw = self._psi_tw(nav)
         if zone == "crosswind":
-            heading_ref = self._crosswind_heading(nav, psi_r, y_e, beta, psi_tw, speed, dt)
+            heading_ref = self._crosswind_heading(nav, psi_r, y_e, beta, psi_tw, speed, dt,
+                                                  events)
             tack_side = 0
         else:
             upwind = zone == "upwind"
@@ -172,11 +215,12 @@ class CompositeILOS(GuidanceBase):
                                           leeway)
                 discontinuity = True
             else:
-                # (24) / (26) on the cross-track error predicted maneuver_lead_time ahead
-                # (deviation, TACK_LEAD): the boat keeps moving out while it turns.
-                lateral_rate = self._lateral_rate(nav, psi_r, speed, beta)
-                self._learn_lead(zone, y_e)
-                predicted = y_e + self._lead[zone] * lateral_rate
+                # (24) / (26) on the cross-track error the boat reaches once it has turned
+                # (deviation, TACK_LEAD, TACK_RADIUS): it keeps moving out while it turns.
+                lateral_rate, along_rate = self._track_rates(nav, psi_r, speed, beta)
+                self._learn_radius(zone, y_e)
+                predicted = y_e + maneuver_excursion(lateral_rate, along_rate,
+                                                     p.maneuver_lead_time, self._radius[zone])
                 corridor = self._finish_corridor(nav, distance, zeta, off_axis, half_plus,
                                                  half_minus)
                 candidate = schmitt_tack_side(predicted, corridor, zeta)
@@ -191,7 +235,9 @@ class CompositeILOS(GuidanceBase):
                     self._last_maneuver_time = self._time
                     discontinuity = True
                     side = 1.0 if lateral_rate > 0.0 else -1.0
-                    self._lead_watch = (zone, side, side * y_e, side * lateral_rate,
+                    ground = math.hypot(lateral_rate, along_rate)
+                    arc = 1.0 - along_rate / ground if ground > 0.0 else 0.0
+                    self._lead_watch = (zone, side, side * y_e, side * lateral_rate, arc,
                                         side * y_e, self._time)
                     if upwind:
                         self._tacks += 1
@@ -222,36 +268,37 @@ class CompositeILOS(GuidanceBase):
         self._rate.update(heading_ref, dt, discontinuity or changed)
         return self._output(heading_ref, zone, tack_side, events, psi_tw)
 
-    def _learn_lead(self, zone: str, y_e: float) -> None:
-        """Learn the trigger's lead from the manoeuvre watched (TACK_LEAD_MAX; not in the paper).
+    def _learn_radius(self, zone: str, y_e: float) -> None:
+        """Learn the trigger's turn radius from the manoeuvre watched (TACK_RAD_LEARN; not in the
+        paper).
 
-        After a tack or gybe the boat goes on out, by its lateral speed times about half the
-        time the turn takes, which in light air is twice what it is in a breeze (an excursion
-        of 28 m at 1.9 m/s on a steep board in 4 m/s). Once the excursion has peaked (or after
-        60 s) its time equivalent, excursion / lateral speed at the start, moves the lead half
-        way toward it, within [TACK_LEAD, TACK_LEAD_MAX] (docs/guidance.md#param-tack-lead).
+        Once the excursion after a tack or gybe has peaked (or after 60 s), the radius that
+        explains it, (excursion - TACK_LEAD x lateral speed at the start) / (1 - cos phi) with phi
+        the course's angle to the path at the start, moves the zone's radius half way toward it,
+        within [0.5, 2] x its start value (docs/guidance.md#param-tack-radius).
         """
         watch = self._lead_watch
         if watch is None:
             return
-        w_zone, side, start, rate, peak, since = watch
+        w_zone, side, start, rate, arc, peak, since = watch
         now = side * y_e
         if w_zone != zone:
             self._lead_watch = None
             return
         if now > peak:
-            self._lead_watch = (w_zone, side, start, rate, now, since)
+            self._lead_watch = (w_zone, side, start, rate, arc, now, since)
             return
         if now > peak - _LEAD_PEAK_DROP and self._time - since < _LEAD_WATCH_MAX:
             return
         self._lead_watch = None
-        if rate < _LEAD_MIN_RATE:
-            return          # a board nearly along the path: the excursion says nothing
         p = self.params
-        low = p.maneuver_lead_time
-        high = p.maneuver_lead_max if p.maneuver_lead_max > low else low
-        learned = self._lead[zone] + _LEAD_WEIGHT * ((peak - start) / rate - self._lead[zone])
-        self._lead[zone] = low if learned < low else (high if learned > high else learned)
+        if not p.maneuver_radius_learn or arc < _ARC_MIN:
+            return
+        initial = p.tack_radius if zone == "upwind" else p.gybe_radius
+        low, high = _RADIUS_RANGE[0] * initial, _RADIUS_RANGE[1] * initial
+        observed = (peak - start - p.maneuver_lead_time * rate) / arc
+        learned = self._radius[zone] + _RADIUS_WEIGHT * (observed - self._radius[zone])
+        self._radius[zone] = low if learned < low else (high if learned > high else learned)
 
     def _finish_corridor(self, nav: NavState, distance: float, zeta: int, off_axis: float,
                          half_plus: float, half_minus: float) -> float:
@@ -279,7 +326,7 @@ class CompositeILOS(GuidanceBase):
         return min(distance, max(floor, to_go * math.tan(crossing)))
 
     def _crosswind_heading(self, nav: NavState, psi_r: float, y_e: float, beta: float,
-                           psi_tw: float, speed: float, dt: float) -> float:
+                           psi_tw: float, speed: float, dt: float, events: list) -> float:
         p = self.params
         delta, sigma = p.lookahead_distance, p.integral_gain
         shifted = y_e + sigma * self._y_int
@@ -293,7 +340,7 @@ class CompositeILOS(GuidanceBase):
             return heading_ref
         unclamped = heading_ref
         heading_ref = self._clamp_crosswind_heading(nav, psi_r, course, beta, psi_tw,
-                                                    heading_ref)
+                                                    heading_ref, dt, events)
         if (p.ilos_anti_windup and abs(wrap_angle(heading_ref - unclamped)) > 1e-9
                 and increment * y_int_before >= 0.0):
             # Not in the paper (ILOS_ANTIWINDUP, docs/guidance.md#ilos-anti-windup): while the
@@ -303,9 +350,11 @@ class CompositeILOS(GuidanceBase):
         return heading_ref
 
     def _clamp_crosswind_heading(self, nav: NavState, psi_r: float, course: float, beta: float,
-                                 psi_tw: float, heading_ref: float) -> float:
+                                 psi_tw: float, heading_ref: float, dt: float,
+                                 events: list) -> float:
         """The ILOS heading held out of the no-go and dead-run cones, and short of a tack the
-        boat has no way on for (ILOS_NOGO_CLAMP, TACK_MIN_SPD), rad."""
+        boat has no way on for (ILOS_NOGO_CLAMP, TACK_MIN_SPD), or wearing ship once that tack
+        has waited TACK_WEAR_TIME, rad."""
         p = self.params
         # Not in the paper (ILOS_NOGO_CLAMP): never steer closer to the wind than theta_max, nor
         # closer to the dead run than vartheta_max, or than the leg itself where the leg lies
@@ -314,9 +363,13 @@ class CompositeILOS(GuidanceBase):
         # course, as the paper's cones are written. The side of the cone is the side of the ILOS
         # COURSE (where the boat wants to go), held with a zone_margin hysteresis: a heading-based
         # side would flip with the sideslip when the course lies near the axis.
+        # The dead-run side is held only ILOS_RUN_DEG off the run: the dead-run cone bounds the
+        # zigzag's VMG, not what the boat can sail, and at its edge a broad reach could not
+        # correct a cross-track error toward the run (10 m off in 14 m/s, wind 30 deg off the run).
         upwind = upwind_heading(psi_tw)
         for index, (axis, cone) in enumerate(((upwind, p.no_go_angle),
-                                              (psi_tw, p.dead_run_angle))):
+                                              (psi_tw, min(p.dead_run_angle,
+                                                           p.run_clamp_angle)))):
             limit = min(cone, abs(wrap_angle(psi_r - axis)))
             clamped = heading_ref if p.cone_on_heading else course
             if abs(wrap_angle(clamped - axis)) >= limit:
@@ -338,21 +391,45 @@ class CompositeILOS(GuidanceBase):
                         and abs(heading_off) + abs(ref_off) < math.pi)
         if through_wind:
             self._tack_due = True               # until the bow is through (TACK_STEADY_WAIT)
-        if through_wind and not self._may_tack:
-            # Footed off by TACK_FOOT_DEG to build the speed for the tack sooner.
-            limit = min(p.no_go_angle, abs(wrap_angle(psi_r - upwind))) + p.tack_foot_angle
-            heading_ref = wrap_angle(upwind + (-limit if heading_off < 0.0 else limit))
-        return heading_ref
+        if not through_wind:
+            self._wear_wait = 0.0
+            self._wearing = False
+            return heading_ref
+        # The wait runs while the tack is wanted, with or without the speed: in light air the boat
+        # reached the speed, turned up, lost it before the wind and bore away again, every 35 s.
+        self._wear_wait += dt
+        if self._may_tack and not self._wearing:      # once wearing, the turn is carried through
+            return heading_ref
+        side = -1.0 if heading_off < 0.0 else 1.0
+        if 0.0 < p.wear_wait <= self._wear_wait:
+            # Wear ship (TACK_WEAR_TIME, not in the paper): the tack has waited this long for a
+            # speed the boat does not make, so turn the other way, bearing away through the dead
+            # run, which needs no way on. Stalled close-hauled at 0.8-1.1 m/s in 4 m/s of wind
+            # after a corner, the boat waited 470 s for 1.1 m/s. Bearing away in steps ahead
+            # of the bow; once the short turn to the ILOS heading no longer crosses the wind
+            # (through_wind false) the ILOS heading takes over, the rest of the turn by the run.
+            if not self._wearing:
+                self._wearing = True
+                self._gybes += 1
+                events.append(GYBE)
+            return wrap_angle(upwind + side * (abs(heading_off) + _WEAR_STEP))
+        # Footed off by TACK_FOOT_DEG to build the speed for the tack sooner.
+        limit = min(p.no_go_angle, abs(wrap_angle(psi_r - upwind))) + p.tack_foot_angle
+        return wrap_angle(upwind + side * limit)
 
     @staticmethod
-    def _lateral_rate(nav: NavState, psi_r: float, speed: float, beta: float) -> float:
-        """dy_e/dt, m/s: the over-ground velocity across the path, Eq. (14) differentiated.
+    def _track_rates(nav: NavState, psi_r: float, speed: float,
+                     beta: float) -> tuple[float, float]:
+        """(dy_e/dt, dx_e/dt), m/s: the over-ground velocity across and along the path, Eq. (14)
+        differentiated.
 
         From the GPS speed and course when finite, else from U and psi + beta_s (Eq. 16).
         """
         if math.isfinite(nav.sog) and math.isfinite(nav.cog):
-            return nav.sog * math.sin(nav.cog - psi_r)
-        return speed * math.sin(nav.heading + beta - psi_r)
+            ground, course = nav.sog, nav.cog
+        else:
+            ground, course = speed, nav.heading + beta
+        return ground * math.sin(course - psi_r), ground * math.cos(course - psi_r)
 
     def _initial_zeta(self, y_e: float, heading: float, wind_axis: float, half_plus: float,
                       half_minus: float, beta: float) -> int:

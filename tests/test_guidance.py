@@ -13,6 +13,7 @@ from autopilot.guidance import (PARAMETER_NAMES, BaselineGuidance, CompositeILOS
                                 Waypoint, classify_leg_zone,
                                 saturate_apparent_wind_angle, saturated_heading_error,
                                 schmitt_tack_side, true_wind_toward, upwind_heading, wrap_angle)
+from autopilot.ilos import maneuver_excursion
 from autopilot.tunable import tunables
 from autopilot.types import GuidanceOutput, NavState, event_names
 
@@ -295,14 +296,18 @@ def _expected_maneuvers(length, d, cone, skew):
     return length / (0.5 * sum(runs))
 
 
-@pytest.mark.parametrize("lead", [0.0, GuidanceParams().maneuver_lead_time])
+#: The printed trigger (24)/(26) on y_e: no lead, no turn radius.
+PRINTED_TRIGGER = {"maneuver_lead_time": 0.0, "tack_radius": 0.0, "gybe_radius": 0.0}
+
+
+@pytest.mark.parametrize("printed", [True, False])
 @pytest.mark.parametrize("kind", ["upwind", "downwind"])
 @pytest.mark.parametrize("skew_deg", [0.0, 12.0, -12.0])
 @pytest.mark.parametrize("start_east", [25.0, -25.0])
-def test_kinematic_zigzag_geometry(kind, skew_deg, start_east, lead):
-    # lead 0: the printed trigger (24)/(26) on y_e; the default TACK_LEAD acts on y_e predicted
-    # lead seconds ahead, so this nimble kinematic boat turns up to lead U sin(cone) early.
-    p = GuidanceParams(maneuver_lead_time=lead)
+def test_kinematic_zigzag_geometry(kind, skew_deg, start_east, printed):
+    # printed: the trigger (24)/(26) on y_e; by default it acts on y_e plus the excursion of the
+    # turn (TACK_LEAD, TACK_RADIUS / GYBE_RADIUS), so this nimble kinematic boat turns early.
+    p = GuidanceParams(**PRINTED_TRIGGER) if printed else GuidanceParams()
     length = 1500.0
     skew = skew_deg * DEG
     if kind == "upwind":
@@ -323,8 +328,12 @@ def test_kinematic_zigzag_geometry(kind, skew_deg, start_east, lead):
     assert min(gaps) >= p.min_maneuver_interval
     ye = [cross_track(nn, ee, a, b) for (_, nn, ee, _) in log]
     assert max(abs(y) for y in ye) <= d + 10.0
-    # The boat really uses the band: it reaches both sides (less the lead's anticipation).
-    reach = d - 1.0 - lead * 3.0 * math.sin(cone)
+    # The boat really uses the band: it reaches both sides (less the trigger's anticipation on
+    # the steeper board, crossing at cone + |skew|).
+    steep = cone + abs(skew)
+    radius = p.tack_radius if kind == "upwind" else p.gybe_radius
+    reach = d - 1.0 - maneuver_excursion(3.0 * math.sin(steep), 3.0 * math.cos(steep),
+                                         p.maneuver_lead_time, radius)
     assert max(ye) >= reach and min(ye) <= -reach
     other = "gybe" if event == "tack" else "tack"
     assert event_times(log, other) == []
@@ -349,6 +358,9 @@ def test_kinematic_zigzag_survives_wind_shift_into_hysteresis_band():
     # kinematic boat sails at a fixed speed, not the polar's: no footing (SAIL_FOOT_MAX 0).
     p = GuidanceParams(foot_max=0.0)
     g = CompositeILOS(p)
+    steep = 93 * DEG        # the far board's crossing: the trigger anticipates its excursion
+    early = maneuver_excursion(3.0 * math.sin(steep), 3.0 * math.cos(steep),
+                               p.maneuver_lead_time, p.tack_radius)
     # 3000 m: the wind is at 48 deg from about 1000 m on; the last 460 m are left out of the
     # band's reach, where the near board (5 deg across the path) fetches the end point from
     # inside d_c and the corridor narrows to its lay line (docs/guidance.md#finish-on-the-point).
@@ -363,7 +375,8 @@ def test_kinematic_zigzag_survives_wind_shift_into_hysteresis_band():
     # The far board now crosses the path at 93 deg (not 45), so the kinematic boat overshoots d_c
     # more while it turns through ~100 deg; the zigzag still holds the band.
     assert max(abs(y) for y in ye) <= p.tack_distance + 15.0
-    assert max(open_leg) >= p.tack_distance - 1.0 and min(open_leg) <= -p.tack_distance + 1.0
+    reach = p.tack_distance - 1.0 - early
+    assert max(open_leg) >= reach and min(open_leg) <= -reach
     # Every board stays at least theta_max off the wind (course = heading here, no sideslip),
     # within the lag of the 2 s wind filter behind a wind veering at 0.1 deg/s (0.2 deg).
     for t, _, _, out in log[300:]:
@@ -460,18 +473,27 @@ def test_ilos_clamp_side_has_hysteresis(margin_deg, expected_deg):
 
 def test_ilos_dead_run_clamp():
     # Leg east, wind from 230 deg (blowing toward 50 deg): the leg is 40 deg off the dead run,
-    # a crosswind leg. 5 m to windward, (18) asks for 71.6 deg, 21.6 deg off the dead run:
-    # clamped to vartheta_max = 30 deg off it, 80 deg.
+    # a crosswind leg. 10 m to windward, (18) asks for 56.3 deg, 6.3 deg off the dead run:
+    # clamped to ILOS_RUN_DEG = 15 deg off it, 65 deg (not to vartheta_max = 30 deg, 80 deg: a
+    # broad reach may steer into the dead-run cone to hold its line). 5 m to windward (71.6 deg,
+    # 21.6 deg off the run) is not clamped; with ILOS_RUN_DEG = vartheta_max it is, to 80 deg.
     wind_from = 230 * DEG
-    g = CompositeILOS(GuidanceParams(sideslip_time_constant=0.0))
-    g.set_path([(0.0, 0.0), (0.0, 1000.0)])
-    out = g.update(nav(-5.0, 100.0, 90 * DEG, wind_from=wind_from), 0.1)
-    assert out.zone == "crosswind"
-    assert out.heading_ref == pytest.approx(80 * DEG, abs=1e-9)
+    cases = ((GuidanceParams(sideslip_time_constant=0.0), -10.0, 65 * DEG),
+             (GuidanceParams(sideslip_time_constant=0.0), -5.0, 90 * DEG - math.atan(5 / 15)),
+             (GuidanceParams(sideslip_time_constant=0.0, run_clamp_angle=30 * DEG), -5.0,
+              80 * DEG),
+             (GuidanceParams(sideslip_time_constant=0.0, run_clamp_angle=45 * DEG), -5.0,
+              80 * DEG))                # at most vartheta_max
+    for params, north, expected in cases:
+        g = CompositeILOS(params)
+        g.set_path([(0.0, 0.0), (0.0, 1000.0)])
+        out = g.update(nav(north, 100.0, 90 * DEG, wind_from=wind_from), 0.1)
+        assert out.zone == "crosswind"
+        assert out.heading_ref == pytest.approx(expected, abs=1e-9)
     g = CompositeILOS(GuidanceParams(ilos_no_go_clamp=False, sideslip_time_constant=0.0))
     g.set_path([(0.0, 0.0), (0.0, 1000.0)])
-    out = g.update(nav(-5.0, 100.0, 90 * DEG, wind_from=wind_from), 0.1)
-    assert out.heading_ref == pytest.approx(90 * DEG - math.atan(5 / 15), abs=1e-9)
+    out = g.update(nav(-10.0, 100.0, 90 * DEG, wind_from=wind_from), 0.1)
+    assert out.heading_ref == pytest.approx(90 * DEG - math.atan(10 / 15), abs=1e-9)
 
 
 def test_no_tack_through_the_wind_below_the_minimum_speed():
@@ -511,7 +533,7 @@ def test_tack_speed_is_bounded_by_the_boats_own_speed():
     # starts from the polar's close-hauled speed: just after the start it does not tack yet.
     leg = math.atan2(900.0, 1800.0)
     wind_from = leg - math.pi / 2
-    g = CompositeILOS(GuidanceParams())
+    g = CompositeILOS(GuidanceParams(wear_wait=0.0))        # waits, never wears ship
     assert g.seamanship.tack_speed(WIND_SPEED) > 2.0
     g.set_path([(0.0, 0.0), (1800.0, 900.0)])
     out = None
@@ -528,8 +550,41 @@ def test_tack_speed_is_bounded_by_the_boats_own_speed():
     assert out.heading_ref == pytest.approx(wind_from - 55 * DEG, abs=1e-9)    # < TACK_MIN_SPD
 
 
+def test_crosswind_tack_without_the_speed_wears_ship():
+    # The boat on the far side of the wind (wind from -63.4 deg), footed close-hauled 55 deg off
+    # it (out of the no-go cone: no irons) at 0.8 m/s, below the tack speed: it holds that
+    # heading for TACK_WEAR_TIME (40 s), then wears ship,
+    # bearing away 60 deg ahead of its bow (one gybe event) and carrying the turn through even
+    # once it is fast enough to tack; once the short turn to the ILOS heading no longer crosses
+    # the wind (bow past the dead run), the ILOS heading (on the clamp, wind + 45 deg) returns.
+    p = GuidanceParams(tack_steady_ratio=0.0)
+    leg = math.atan2(900.0, 1800.0)
+    wind_from = leg - math.pi / 2
+    g = CompositeILOS(p)
+    g.set_path([(0.0, 0.0), (1800.0, 900.0)])
+    footed = wind_from - 55 * DEG
+    for _ in range(39):
+        out = g.update(nav(-100.0, 50.0, footed, speed=0.8, wind_from=wind_from), 1.0)
+        assert out.heading_ref == pytest.approx(wind_from - 55 * DEG, abs=1e-9)
+        assert event_names(out.events) == ()
+    out = g.update(nav(-100.0, 50.0, footed, speed=0.8, wind_from=wind_from), 1.0)
+    assert event_names(out.events) == ("gybe",)
+    assert out.heading_ref == pytest.approx(wind_from - 115 * DEG, abs=1e-9)
+    out = g.update(nav(-100.0, 50.0, -160 * DEG, speed=3.0, wind_from=wind_from), 1.0)
+    assert event_names(out.events) == ()
+    assert out.heading_ref == pytest.approx(wrap_angle(wind_from - (96.57 + 60.0) * DEG), abs=1e-3)
+    out = g.update(nav(-100.0, 50.0, 150 * DEG, speed=3.0, wind_from=wind_from), 1.0)
+    assert out.heading_ref == pytest.approx(wind_from + 45 * DEG, abs=1e-9)
+    # TACK_WEAR_TIME = 0: it waits for the speed however long.
+    g = CompositeILOS(GuidanceParams(tack_steady_ratio=0.0, wear_wait=0.0))
+    g.set_path([(0.0, 0.0), (1800.0, 900.0)])
+    for _ in range(300):
+        out = g.update(nav(-100.0, 50.0, footed, speed=0.8, wind_from=wind_from), 1.0)
+    assert out.heading_ref == pytest.approx(wind_from - 55 * DEG, abs=1e-9)
+
+
 def test_due_zigzag_tack_waits_for_the_minimum_speed():
-    p = GuidanceParams(maneuver_lead_time=0.0)
+    p = GuidanceParams(**PRINTED_TRIGGER)
     g = CompositeILOS(p)
     g.set_path([(0.0, 0.0), (10000.0, 0.0)])
     g.update(nav(100.0, 20.0, 0.0, wind_from=0.0), 0.1)                    # zeta = +1
@@ -545,16 +600,37 @@ def test_due_zigzag_tack_waits_for_the_minimum_speed():
     assert event_names(out.events) == ("gybe",)
 
 
+def test_maneuver_excursion_is_the_lead_plus_the_arc_of_the_turn():
+    # y_e + T dy_e/dt + R (1 - cos phi) toward the side the boat moves to; the arc fades below
+    # |sin phi| = 0.5 (a boat heading back along the path has no outward side).
+    for phi_deg, lateral_sign in ((45.0, 1.0), (45.0, -1.0), (115.0, 1.0), (90.0, -1.0)):
+        phi = phi_deg * DEG
+        lateral, along = lateral_sign * 2.0 * math.sin(phi), 2.0 * math.cos(phi)
+        expected = 2.0 * lateral + lateral_sign * 15.0 * (1.0 - math.cos(phi))
+        assert maneuver_excursion(lateral, along, 2.0, 15.0) == pytest.approx(expected, rel=1e-12)
+    # 170 deg: sin = 0.17, a third of the arc.
+    phi = 170 * DEG
+    lateral, along = 2.0 * math.sin(phi), 2.0 * math.cos(phi)
+    arc = 15.0 * (1.0 - math.cos(phi)) * math.sin(phi) / 0.5
+    assert maneuver_excursion(lateral, along, 2.0, 15.0) == pytest.approx(2.0 * lateral + arc)
+    assert maneuver_excursion(0.0, 0.0, 2.0, 15.0) == 0.0
+    assert maneuver_excursion(1.0, 1.0, 0.0, 0.0) == 0.0          # the printed trigger
+
+
 @pytest.mark.parametrize("kind", ["upwind", "downwind"])
 def test_maneuver_lead_flips_on_the_predicted_cross_track_error(kind):
-    # zeta = +1 board, the boat moving to port across the path at U sin(cone) (course = heading
-    # here): the flip comes when y_e + lead dy_e/dt reaches -d_c, i.e. lead U sin(cone) early.
+    # zeta = +1 board, the boat moving to port across the path (course = heading here): the
+    # flip comes when y_e plus the excursion of the turn reaches -d_c.
     p = GuidanceParams()
     d = p.tack_distance if kind == "upwind" else p.gybe_distance
     cone = p.no_go_angle if kind == "upwind" else p.dead_run_angle
+    radius = p.tack_radius if kind == "upwind" else p.gybe_radius
     wind_from = 0.0 if kind == "upwind" else math.pi
     speed = 3.0
-    early = p.maneuver_lead_time * speed * math.sin(cone)
+    early = -maneuver_excursion(-speed * math.sin(cone), speed * math.cos(cone),
+                                p.maneuver_lead_time, radius)
+    assert early == pytest.approx(p.maneuver_lead_time * speed * math.sin(cone)
+                                  + radius * (1.0 - math.cos(cone)))
     g = CompositeILOS(p)
     g.set_path([(0.0, 0.0), (10000.0, 0.0)])
     out = g.update(nav(100.0, 20.0, -cone, speed=speed, wind_from=wind_from), 0.1)
@@ -568,37 +644,40 @@ def test_maneuver_lead_flips_on_the_predicted_cross_track_error(kind):
     assert out.tack_side == -1
 
 
-@pytest.mark.parametrize("lead_max", [15.0, 4.0])
-def test_maneuver_lead_is_learned_from_the_excursion_after_a_tack(lead_max):
-    # A tack triggered on a board crossing the path at 2.1 m/s; the boat goes on out for 6 s
-    # (12.7 m: 6 s of lead) before it comes back. The lead moves 3/4 of the way from TACK_LEAD
-    # (4 s) to 6 s, so the next trigger on that side comes 1.5 s x 2.1 m/s earlier; with
-    # TACK_LEAD_MAX = TACK_LEAD nothing is learned.
-    p = GuidanceParams(maneuver_lead_max=lead_max)
+@pytest.mark.parametrize("learn", [True, False])
+def test_maneuver_radius_is_learned_from_the_excursion_after_a_tack(learn):
+    # A tack triggered on a board crossing the path at 45 deg (2.1 m/s across it); the boat
+    # goes on out for 8 s (17 m) before it comes back. The radius that explains it,
+    # (17 - TACK_LEAD x 2.1) / (1 - cos 45), 43.5 m, is beyond 2 x TACK_RADIUS: the radius moves
+    # half way, to 29.2 m, within the bound; the next trigger on that side comes that much
+    # earlier. TACK_RAD_LEARN off: nothing is learned.
+    p = GuidanceParams(maneuver_radius_learn=learn)
     d, cone, speed = p.tack_distance, p.no_go_angle, 3.0
     rate = speed * math.sin(cone)
+    arc = 1.0 - math.cos(cone)
     g = CompositeILOS(p)
     g.set_path([(0.0, 0.0), (10000.0, 0.0)])
     g.update(nav(100.0, 20.0, -cone, speed=speed), 0.1)
-    y_trigger = -d + p.maneuver_lead_time * rate - 0.01
+    y_trigger = -d + p.maneuver_lead_time * rate + p.tack_radius * arc - 0.01
     out = g.update(nav(150.0, y_trigger, -cone, speed=speed), 20.0)
     assert event_names(out.events) == ("tack",)
     y = y_trigger
-    for _ in range(60):                              # 6 s more on out at 2.1 m/s
+    for _ in range(80):                              # 8 s more on out at 2.1 m/s
         y -= rate * 0.1
         g.update(nav(160.0, y, -cone, speed=speed), 0.1)
     for _ in range(30):                              # then back across the path
         y += rate * 0.1
         g.update(nav(170.0, y, cone, speed=speed), 0.1)
-    learned = p.maneuver_lead_time + 0.75 * ((y_trigger - (y_trigger - 6.0 * rate)) / rate
-                                              - p.maneuver_lead_time)
-    expected = min(learned, lead_max)
-    assert g._lead["upwind"] == pytest.approx(expected, rel=1e-6)
-    assert g._lead["downwind"] == p.maneuver_lead_time
-    # The next tack, from the zeta = -1 board crossing to +y: triggered expected * rate early.
-    out = g.update(nav(200.0, d - expected * rate - 0.02, cone, speed=speed), 20.0)
+    observed = (8.0 * rate - p.maneuver_lead_time * rate) / arc
+    learned = p.tack_radius + 0.5 * (observed - p.tack_radius)
+    expected = min(learned, 2.0 * p.tack_radius) if learn else p.tack_radius
+    assert g._radius["upwind"] == pytest.approx(expected, rel=1e-6)
+    assert g._radius["downwind"] == p.gybe_radius
+    # The next tack, from the zeta = -1 board crossing to +y, anticipates the learned radius.
+    early = p.maneuver_lead_time * rate + expected * arc
+    out = g.update(nav(200.0, d - early - 0.02, cone, speed=speed), 20.0)
     assert event_names(out.events) == ()
-    out = g.update(nav(200.0, d - expected * rate + 0.01, cone, speed=speed), 0.1)
+    out = g.update(nav(200.0, d - early + 0.01, cone, speed=speed), 0.1)
     assert event_names(out.events) == ("tack",)
 
 

@@ -196,7 +196,7 @@ def test_footing_in_a_seaway_widens_the_boards_when_the_boat_is_slow_for_the_pol
 
 
 def test_composite_ilos_goes_back_to_the_old_board_after_a_failed_tack():
-    p = GuidanceParams(maneuver_lead_time=0.0)
+    p = GuidanceParams(maneuver_lead_time=0.0, tack_radius=0.0, gybe_radius=0.0)   # printed (24)
     g = CompositeILOS(p)
     g.set_path([(0.0, 0.0), (10000.0, 0.0)])       # leg north, wind from north: upwind
     out = g.update(nav(100.0, 20.0, -45 * DEG), 0.1)
