@@ -114,7 +114,7 @@ class GuidanceParams:
             "its half angle is max(theta_max, |leg angle off the wind| + this) "
             "(docs/guidance.md#param-zz-cross-deg)")
     min_maneuver_interval: float = tunable(
-        15.0, "s", 0.0, 600.0, name="TACK_MIN_TIME",
+        10.0, "s", 0.0, 600.0, name="TACK_MIN_TIME",
         doc="least time between two tacks or gybes (note 11); longer than a tack, shorter than a "
             "zigzag board (docs/guidance.md#param-tack-min-time)")
     # --- not in the paper: waypoints ---

@@ -341,7 +341,7 @@ def test_kinematic_zigzag_geometry(kind, skew_deg, start_east, printed):
 
 def test_kinematic_zigzag_minimum_interval_binds():
     # With a 5 m band a board would take ~5 s: the 15 s minimum interval spaces the tacks.
-    p = GuidanceParams(tack_distance=5.0)
+    p = GuidanceParams(tack_distance=5.0, min_maneuver_interval=15.0)
     g = CompositeILOS(p)
     g.set_path([(0.0, 0.0), (800.0, 0.0)])
     log = sail_kinematic(g, (0.0, 0.0), 0.0, 0.0)
