@@ -182,7 +182,8 @@ class GuidanceParams:
         15.0, "deg", 0.0, 85.0, name="ILOS_RUN_DEG",
         doc="on crosswind legs, the closest the ILOS heading comes to the dead run (with "
             "ILOS_NOGO_CLAMP), at most vartheta_max: a broad reach may steer into the dead-run "
-            "cone to hold its line, short of sailing by the lee (docs/guidance.md#param-ilos-run-deg)")
+            "cone to hold its line, short of sailing by the lee "
+            "(docs/guidance.md#param-ilos-run-deg)")
     tack_min_speed: float = tunable(
         1.0, "m/s", 0.0, 10.0, name="TACK_MIN_SPD",
         doc="floor of the tack speed: no tack (bow through the wind) below the larger of this and "
@@ -273,7 +274,8 @@ class GuidanceParams:
     tack_radius: float = tunable(
         15.0, "m", 0.0, 200.0, name="TACK_RADIUS",
         doc="turn radius of a tack in the trigger's prediction: the boat goes on out by "
-            "R (1 - cos phi), phi its course's angle to the path (docs/guidance.md#param-tack-radius)")
+            "R (1 - cos phi), phi its course's angle to the path "
+            "(docs/guidance.md#param-tack-radius)")
     gybe_radius: float = tunable(
         18.0, "m", 0.0, 200.0, name="GYBE_RADIUS",
         doc="the same for a gybe (docs/guidance.md#param-tack-radius)")

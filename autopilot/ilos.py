@@ -87,9 +87,9 @@ class CompositeILOS(GuidanceBase):
       y_int += dt Delta y_e / ((y_e + sigma y_int)^2 + Delta^2) (19), explicit Euler (the rate is
       bounded by |y_e|/Delta, well inside stability at any control period). y_int integrates only
       on crosswind stretches (it is meaningless while zigzagging).
-    * upwind: zeta from the Schmitt trigger (24) with d_c1 on the cross-track error predicted
-      the manoeuvre's excursion ahead (``maneuver_excursion``), at most one flip per ``min_maneuver_interval`` and none below
-      ``tack_min_speed``; psi_d = wrap(psi_tw + pi) - zeta theta (25) without its -beta_s term
+    * upwind: zeta from the Schmitt trigger (24) with d_c1 on the cross-track error plus the
+      manoeuvre's excursion (``maneuver_excursion``), at most one flip per
+      ``min_maneuver_interval`` and none below ``tack_min_speed``; psi_d = wrap(psi_tw + pi) - zeta theta (25) without its -beta_s term
       (``cone_on_heading``), theta = theta_max except for the board on the leg's side of the wind
       when the leg lies within ``zigzag_min_crossing`` of the cone edge or in the hysteresis band
       beyond it.
