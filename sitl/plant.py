@@ -208,7 +208,12 @@ class YachtPlant:
         sail_rows, sail_inv_step, sail_last = self.sail_table.dense_table()
         rudder_rows, rudder_inv_step, rudder_last = self.rudder_table.dense_table()
         keel_rows, keel_inv_step, keel_last = self.keel_table.dense_table()
+        # The hull table's dense part is inlined too (HullResistance.dense_table); beyond the
+        # table's last speed the closure extrapolates.
         hull_lookup = self.hull_table.lookup_function()
+        hull_base, hull_slope, hull_inv_step, hull_intervals, hull_end = \
+            self.hull_table.dense_table()
+        hull_last = hull_intervals - 1
         # M^-1 (constant): row 0 is 1/(m + a11); rows 1..3 couple v, p, r.
         inv = self.inverse_mass_matrix
         inv_surge = inv[0][0]
@@ -243,12 +248,12 @@ class YachtPlant:
         moving_roll = b.moving_mass_weight * b.moving_mass_max_offset  # m_w y_bmax, N m
         moving_yaw = b.moving_mass_weight * b.moving_mass_x  # m_w x_w, N m
 
-        def rhs(phi, psi, u, v, p, r, rudder, sheet, air_north, air_east, current_north,
-                current_east, wave_x, wave_y, wave_k, wave_n, moving_mass, detail):
+        def rhs(phi, psi, u, v, p, r, rudder, sheet, sin_sheet, cos_sheet, air_north, air_east,
+                current_north, current_east, wave_x, wave_y, wave_k, wave_n, moving_mass, detail):
             """State derivative (a tuple) at the state but the position (north and east, on
-            which nothing depends); air_* = true wind minus current (NED, m/s)."""
+            which nothing depends); air_* = true wind minus current (NED, m/s); sin_sheet,
+            cos_sheet = sin and cos of the sheet, for a boom at +-sheet (held over a step)."""
             cos_phi = cos(phi)
-            sin_phi = sin(phi)
             cos_psi = cos(psi)
             sin_psi = sin(psi)
 
@@ -257,13 +262,21 @@ class YachtPlant:
             awv = (air_east * cos_psi - air_north * sin_psi) * cos_phi - v - r * xs + p * zs
             wind_speed = sqrt(awu * awu + awv * awv)
             alpha_aw = atan2(awv, -awu)
-            # luffing (30): delta_s = sat(alpha_aw, +-sheet)
+            # luffing (30): delta_s = sat(alpha_aw, +-sheet); sin and cos of delta_s for (23)
+            # (sin is odd and cos even, exactly, in IEEE libm implementations: the identity test
+            # holds the -sheet branch to the direct sin(-sheet), cos(-sheet)).
             if alpha_aw > sheet:
                 delta_s = sheet
+                sin_delta_s = sin_sheet
+                cos_delta_s = cos_sheet
             elif alpha_aw < -sheet:
                 delta_s = -sheet
+                sin_delta_s = -sin_sheet
+                cos_delta_s = cos_sheet
             else:
                 delta_s = alpha_aw
+                sin_delta_s = sin(delta_s)
+                cos_delta_s = cos(delta_s)
             # C_L, C_D at the attack angle alpha_s (21): odd and even, the table at |alpha_s|
             attack = alpha_aw - delta_s
             if attack > pi or attack < -pi:
@@ -285,7 +298,7 @@ class YachtPlant:
             fys = k * (cd * awv - cl * awu)
             mxs = fys * sail_lever  # M_xs = F_ys |z_s| (23)
             # M_zs = -F_xs x_sm sin(delta_s) + F_ys (x_m - x_sm cos(delta_s)) (23)
-            mzs = -fxs * boom_coe * sin(delta_s) + fys * (mast_x - boom_coe * cos(delta_s))
+            mzs = -fxs * boom_coe * sin_delta_s + fys * (mast_x - boom_coe * cos_delta_s)
 
             # --- rudder (24), (25): water at the rudder; attack angle alpha_r = alpha_ar - delta_r
             aru = -u + r * yr
@@ -336,7 +349,14 @@ class YachtPlant:
             ahy = (-v - r * xh + p * zh) / cos_phi
             hull_speed = sqrt(ahx * ahx + ahy * ahy)
             if hull_speed > 0.0:
-                hull_force = hull_lookup(hull_speed)
+                if hull_speed < hull_end:  # F_rh(v_ah) from the dense table (28)
+                    position = hull_speed * hull_inv_step
+                    index = int(position)
+                    if index > hull_last:
+                        index = hull_last
+                    hull_force = hull_base[index] + (position - index) * hull_slope[index]
+                else:  # beyond the table: the extrapolation of HullResistance.force
+                    hull_force = hull_lookup(hull_speed)
                 # cos(a_ah) = -ahx/v_ah, sin(a_ah) = ahy/v_ah; D_h = [F cos, -F sin cos(phi), ..]
                 fxh = hull_force * ahx / hull_speed  # -D_h1
                 fyh = hull_force * ahy / hull_speed * cos_phi  # -D_h2
@@ -354,7 +374,7 @@ class YachtPlant:
 
             # --- restoring (13)
             if use_gm:
-                righting = gm_moment * sin_phi * cos_phi  # m g GM_t sin(phi) cos(phi)
+                righting = gm_moment * sin(phi) * cos_phi  # m g GM_t sin(phi) cos(phi)
             else:
                 phi_deg = phi * deg
                 righting = righting_a * phi_deg * abs(phi_deg) + righting_b * phi_deg
@@ -364,7 +384,7 @@ class YachtPlant:
                 if not moving_enabled:
                     raise ValueError("moving_mass input given but moving_mass_enabled is false")
                 tau_roll_w = moving_mass * moving_roll * cos_phi
-                tau_yaw_w = moving_mass * moving_yaw * sin_phi
+                tau_yaw_w = moving_mass * moving_yaw * sin(phi)
             else:
                 tau_roll_w = tau_yaw_w = 0.0
 
@@ -469,7 +489,8 @@ class YachtPlant:
         """
         wind_speed, wind_toward, current_north, current_east, wave_x, wave_y, wave_k, wave_n = env
         _, _, phi, psi, u, v, p, r = state
-        return list(self._rhs(phi, psi, u, v, p, r, rudder, sheet,
+        return list(self._rhs(phi, psi, u, v, p, r, rudder, sheet, math.sin(sheet),
+                              math.cos(sheet),
                               wind_speed * math.cos(wind_toward) - current_north,
                               wind_speed * math.sin(wind_toward) - current_east,
                               current_north, current_east, wave_x, wave_y, wave_k, wave_n,
@@ -498,27 +519,29 @@ class YachtPlant:
         wind_speed, wind_toward, current_north, current_east, wave_x, wave_y, wave_k, wave_n = env
         air_north = wind_speed * math.cos(wind_toward) - current_north
         air_east = wind_speed * math.sin(wind_toward) - current_east
+        sin_sheet = math.sin(sheet)
+        cos_sheet = math.cos(sheet)
         half = 0.5 * dt
         # Nothing depends on the position (x0, x1): the stages pass the other six components,
         # and only the final sums use the position rates a0..d0, a1..d1.
         x0, x1, x2, x3, x4, x5, x6, x7 = state
         a0, a1, a2, a3, a4, a5, a6, a7 = rhs(
             x2, x3, x4, x5, x6, x7,
-            rudder, sheet, air_north, air_east, current_north, current_east,
+            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north, current_east,
             wave_x, wave_y, wave_k, wave_n, moving_mass, False)
         b0, b1, b2, b3, b4, b5, b6, b7 = rhs(
             x2 + half * a2, x3 + half * a3, x4 + half * a4, x5 + half * a5, x6 + half * a6,
             x7 + half * a7,
-            rudder, sheet, air_north, air_east, current_north, current_east,
+            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north, current_east,
             wave_x, wave_y, wave_k, wave_n, moving_mass, False)
         c0, c1, c2, c3, c4, c5, c6, c7 = rhs(
             x2 + half * b2, x3 + half * b3, x4 + half * b4, x5 + half * b5, x6 + half * b6,
             x7 + half * b7,
-            rudder, sheet, air_north, air_east, current_north, current_east,
+            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north, current_east,
             wave_x, wave_y, wave_k, wave_n, moving_mass, False)
         d0, d1, d2, d3, d4, d5, d6, d7 = rhs(
             x2 + dt * c2, x3 + dt * c3, x4 + dt * c4, x5 + dt * c5, x6 + dt * c6, x7 + dt * c7,
-            rudder, sheet, air_north, air_east, current_north, current_east,
+            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north, current_east,
             wave_x, wave_y, wave_k, wave_n, moving_mass, False)
         sixth = dt / 6.0
         heading = x3 + sixth * (a3 + 2.0 * (b3 + c3) + d3)
@@ -556,7 +579,8 @@ class YachtPlant:
         """
         wind_speed, wind_toward, current_north, current_east, wave_x, wave_y, wave_k, wave_n = env
         _, _, phi, psi, u, v, p, r = state
-        _, outputs = self._rhs(phi, psi, u, v, p, r, rudder, sheet,
+        _, outputs = self._rhs(phi, psi, u, v, p, r, rudder, sheet, math.sin(sheet),
+                               math.cos(sheet),
                                wind_speed * math.cos(wind_toward) - current_north,
                                wind_speed * math.sin(wind_toward) - current_east,
                                current_north, current_east, wave_x, wave_y, wave_k, wave_n,

@@ -250,6 +250,13 @@ class HullResistance:
         """
         return self._lookup(speed)
 
+    def dense_table(self) -> tuple[list, list, float, int, float]:
+        """The dense part for a lookup inlined in a hot path (``sitl.plant``): ``(base, slope,
+        1 / step, intervals, v_end)``; for 0 < speed < v_end the force is ``base[i] + (speed /
+        step - i) * slope[i]``, i = min(int(speed / step), intervals - 1), exactly as in
+        :meth:`lookup_function` (which also covers speed >= v_end)."""
+        return self._base, self._slope, self._inv_step, self._intervals, self.table_end
+
     def lookup_function(self) -> Callable[[float], float]:
         """A closure ``f(speed) -> force`` equal to :meth:`force`, for the physics hot path."""
         inv_step = self._inv_step

@@ -428,16 +428,16 @@ class WaveModel:
         point[0] = t
         point[1] = north * self._cos_beta + east * self._sin_beta
         theta = self._theta
-        np.dot(point, self._phase_rows, out=theta)
-        np.sin(theta, out=self._sin_theta)
-        np.cos(theta, out=self._cos_theta)
+        np.dot(point, self._phase_rows, theta)       # out arrays given positionally (no
+        np.sin(theta, self._sin_theta)               # keyword parsing)
+        np.cos(theta, self._cos_theta)
         relative = (self.toward_rad - heading) % _TWO_PI           # mu in [0, 2 pi)
         position = relative / self._direction_step
         row = int(position)
         if row > self._last_row:
             row = self._last_row
         weight = position - row
-        np.dot(self._row_pairs[row], self._trig, out=self._result)
+        np.dot(self._row_pairs[row], self._trig, self._result)
         x0, y0, k0, n0, x1, y1, k1, n1 = self._result.tolist()
         keep = 1.0 - weight
         return (keep * x0 + weight * x1, keep * y0 + weight * y1,

@@ -284,7 +284,7 @@ class GaussMarkovProcess:
         self.lower = float(lower)
         self.upper = float(upper)
         self._generator = generator
-        self._normals = np.empty(0)
+        self._normals: list[float] = []   # a block of n_j as Python floats (the same values)
         self._next_normal = 0
         self._index = 0            # grid index j of _value_now
         self._value_now = 0.0      # x_j
@@ -293,12 +293,17 @@ class GaussMarkovProcess:
 
     def _advance(self, value: float) -> float:
         if self._next_normal >= len(self._normals):
-            self._normals = self._generator.standard_normal(self._BLOCK)
+            self._normals = self._generator.standard_normal(self._BLOCK).tolist()
             self._next_normal = 0
-        normal = float(self._normals[self._next_normal])
+        normal = self._normals[self._next_normal]
         self._next_normal += 1
         value = self.decay * value + self.noise_gain * normal
-        return min(max(value, self.lower), self.upper)
+        # Clip to [lower, upper]: the comparisons of min(max(value, lower), upper).
+        if self.lower > value:
+            value = self.lower
+        if self.upper < value:
+            value = self.upper
+        return value
 
     def value(self, t: float) -> float:
         """The process at time t, s (t >= 0 and non-decreasing between calls)."""
@@ -386,8 +391,8 @@ class GustSeries:
         """Gust speed at time t, m/s (one numpy call per stage, no allocation)."""
         work = self._work
         self._point[0] = t
-        np.dot(self._point, self._phase_rows, out=work)
-        np.cos(work, out=work)
+        np.dot(self._point, self._phase_rows, work)   # out given positionally: no keyword
+        np.cos(work, work)                             # parsing in the two numpy calls
         return float(np.dot(self.amplitudes, work))
 
     def series(self, times) -> np.ndarray:
