@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml Makefile
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,figures]'
+	$(PY) -m pip install --quiet -e '.[test,figures,fast]'
 	# MAVProxy is a test-only client: its declared dependencies (OpenCV, VTK, ...) are GUI and
 	# vision libraries a console session does not need, so it is installed without them (its
 	# runtime needs, pymavlink and pyserial, are project dependencies).

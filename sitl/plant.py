@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple, Sequence
 
+from sitl import accel
 from sitl.boat import BoatParams, RESTORING_MODELS
 from sitl.tables import FoilTable, HullResistance
 from sitl.types import EnvSample
@@ -173,9 +174,15 @@ class YachtPlant:
     starboard), ``sheet`` (the maximum boom angle, rad, in [0, pi/2]; the boom luffs to the
     apparent wind, eq. 30), ``env`` (``sitl.types.EnvSample``, held constant over a step) and
     ``moving_mass`` y_w in [-1, 1] (eq. 31-33; must be 0 unless ``params.moving_mass_enabled``).
+
+    ``backend`` (``"python"``, ``"numba"``, ``"auto"`` or None for ``SITL_PLANT_BACKEND``; see
+    ``sitl.accel``) runs :meth:`step` either as the pure-Python closures
+    or as the same closures compiled by numba, with bit-identical results; :meth:`derivatives`
+    and :meth:`outputs` always run in Python.
     """
 
-    def __init__(self, params: BoatParams, restoring: str | None = None) -> None:
+    def __init__(self, params: BoatParams, restoring: str | None = None,
+                 backend: str | None = None) -> None:
         restoring = params.restoring_model if restoring is None else restoring
         if restoring not in RESTORING_MODELS:
             raise ValueError(f"restoring must be one of {RESTORING_MODELS}, got {restoring!r}")
@@ -194,25 +201,45 @@ class YachtPlant:
             [1.0 / self.mass_matrix[0][0], 0.0, 0.0, 0.0],
             [0.0] + block[0], [0.0] + block[1], [0.0] + block[2],
         ]
+        self.backend = accel.resolve_backend(backend)
         self._rhs = self._build_rhs()
+        self._rhs_detail = self._build_rhs(detail=True)
+        if self.backend == "numba":
+            # The same closures over NumPy tables, compiled into one function (once per boat and
+            # process, and kept in numba's disk cache).
+            remainder = accel.inlinable(accel.ieee_remainder)
+            hull = accel.inlinable(self.hull_table.lookup_function(arrays=True))
+            rhs = accel.inlinable(self._build_rhs(arrays=True, remainder=remainder,
+                                                  hull_lookup=hull))
+            self._step = accel.jit(_build_rk4(rhs, remainder), ("rk4", params, restoring),
+                                   RK4_SIGNATURE)
+        else:
+            self._step = _build_rk4(self._rhs, math.remainder)
         self._apparent_wind = self._build_apparent_wind()
 
     # ------------------------------------------------------------------ the model
-    def _build_rhs(self):
-        """Build the derivative closure with every constant bound in a cell variable."""
+    def _build_rhs(self, detail=False, arrays=False, remainder=math.remainder, hull_lookup=None):
+        """Build the derivative closure with every constant bound in a cell variable.
+
+        ``detail``: return ``(derivative, PlantOutputs)`` instead of the derivative. ``arrays``:
+        the tables as NumPy arrays (the same values) and ``remainder`` and ``hull_lookup``
+        callable from numba, for ``sitl.accel.jit`` (which drops the ``detail`` branch, a
+        constant).
+        """
         b = self.params
         sin, cos, atan2, sqrt = math.sin, math.cos, math.atan2, math.sqrt
-        pi, two_pi, remainder = math.pi, 2.0 * math.pi, math.remainder
+        pi, two_pi = math.pi, 2.0 * math.pi
         # The foil tables' lookups (sitl.tables.FoilTable.lookup_function) are inlined below, the
         # same operations without a call and a tuple per lookup (12 lookups per RK4 step).
-        sail_rows, sail_inv_step, sail_last = self.sail_table.dense_table()
-        rudder_rows, rudder_inv_step, rudder_last = self.rudder_table.dense_table()
-        keel_rows, keel_inv_step, keel_last = self.keel_table.dense_table()
+        sail_rows, sail_inv_step, sail_last = self.sail_table.dense_table(arrays)
+        rudder_rows, rudder_inv_step, rudder_last = self.rudder_table.dense_table(arrays)
+        keel_rows, keel_inv_step, keel_last = self.keel_table.dense_table(arrays)
         # The hull table's dense part is inlined too (HullResistance.dense_table); beyond the
         # table's last speed the closure extrapolates.
-        hull_lookup = self.hull_table.lookup_function()
+        if hull_lookup is None:
+            hull_lookup = self.hull_table.lookup_function(arrays)
         hull_base, hull_slope, hull_inv_step, hull_intervals, hull_end = \
-            self.hull_table.dense_table()
+            self.hull_table.dense_table(arrays)
         hull_last = hull_intervals - 1
         # M^-1 (constant): row 0 is 1/(m + a11); rows 1..3 couple v, p, r.
         inv = self.inverse_mass_matrix
@@ -249,7 +276,7 @@ class YachtPlant:
         moving_yaw = b.moving_mass_weight * b.moving_mass_x  # m_w x_w, N m
 
         def rhs(phi, psi, u, v, p, r, rudder, sheet, sin_sheet, cos_sheet, air_north, air_east,
-                current_north, current_east, wave_x, wave_y, wave_k, wave_n, moving_mass, detail):
+                current_north, current_east, wave_x, wave_y, wave_k, wave_n, moving_mass):
             """State derivative (a tuple) at the state but the position (north and east, on
             which nothing depends); air_* = true wind minus current (NED, m/s); sin_sheet,
             cos_sheet = sin and cos of the sheet, for a boom at +-sheet (held over a step)."""
@@ -494,7 +521,7 @@ class YachtPlant:
                               wind_speed * math.cos(wind_toward) - current_north,
                               wind_speed * math.sin(wind_toward) - current_east,
                               current_north, current_east, wave_x, wave_y, wave_k, wave_n,
-                              moving_mass, False))
+                              moving_mass))
 
     def step(self, state: Sequence[float], rudder: float, sheet: float, env: EnvSample,
              dt: float, moving_mass: float = 0.0) -> list[float]:
@@ -515,48 +542,11 @@ class YachtPlant:
         list of 8 float
             The state at t + dt.
         """
-        rhs = self._rhs
-        wind_speed, wind_toward, current_north, current_east, wave_x, wave_y, wave_k, wave_n = env
-        air_north = wind_speed * math.cos(wind_toward) - current_north
-        air_east = wind_speed * math.sin(wind_toward) - current_east
-        sin_sheet = math.sin(sheet)
-        cos_sheet = math.cos(sheet)
-        half = 0.5 * dt
-        # Nothing depends on the position (x0, x1): the stages pass the other six components,
-        # and only the final sums use the position rates a0..d0, a1..d1.
         x0, x1, x2, x3, x4, x5, x6, x7 = state
-        a0, a1, a2, a3, a4, a5, a6, a7 = rhs(
-            x2, x3, x4, x5, x6, x7,
-            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north, current_east,
-            wave_x, wave_y, wave_k, wave_n, moving_mass, False)
-        b0, b1, b2, b3, b4, b5, b6, b7 = rhs(
-            x2 + half * a2, x3 + half * a3, x4 + half * a4, x5 + half * a5, x6 + half * a6,
-            x7 + half * a7,
-            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north, current_east,
-            wave_x, wave_y, wave_k, wave_n, moving_mass, False)
-        c0, c1, c2, c3, c4, c5, c6, c7 = rhs(
-            x2 + half * b2, x3 + half * b3, x4 + half * b4, x5 + half * b5, x6 + half * b6,
-            x7 + half * b7,
-            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north, current_east,
-            wave_x, wave_y, wave_k, wave_n, moving_mass, False)
-        d0, d1, d2, d3, d4, d5, d6, d7 = rhs(
-            x2 + dt * c2, x3 + dt * c3, x4 + dt * c4, x5 + dt * c5, x6 + dt * c6, x7 + dt * c7,
-            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north, current_east,
-            wave_x, wave_y, wave_k, wave_n, moving_mass, False)
-        sixth = dt / 6.0
-        heading = x3 + sixth * (a3 + 2.0 * (b3 + c3) + d3)
-        if heading > math.pi or heading < -math.pi:
-            heading = math.remainder(heading, 2.0 * math.pi)
-        return [
-            x0 + sixth * (a0 + 2.0 * (b0 + c0) + d0),
-            x1 + sixth * (a1 + 2.0 * (b1 + c1) + d1),
-            x2 + sixth * (a2 + 2.0 * (b2 + c2) + d2),
-            heading,
-            x4 + sixth * (a4 + 2.0 * (b4 + c4) + d4),
-            x5 + sixth * (a5 + 2.0 * (b5 + c5) + d5),
-            x6 + sixth * (a6 + 2.0 * (b6 + c6) + d6),
-            x7 + sixth * (a7 + 2.0 * (b7 + c7) + d7),
-        ]
+        wind_speed, wind_toward, current_north, current_east, wave_x, wave_y, wave_k, wave_n = env
+        return list(self._step(x0, x1, x2, x3, x4, x5, x6, x7, rudder, sheet, wind_speed,
+                               wind_toward, current_north, current_east, wave_x, wave_y, wave_k,
+                               wave_n, moving_mass, dt))
 
     def outputs(self, state: Sequence[float], sheet: float, env: EnvSample,
                 rudder: float = 0.0, moving_mass: float = 0.0) -> PlantOutputs:
@@ -579,10 +569,70 @@ class YachtPlant:
         """
         wind_speed, wind_toward, current_north, current_east, wave_x, wave_y, wave_k, wave_n = env
         _, _, phi, psi, u, v, p, r = state
-        _, outputs = self._rhs(phi, psi, u, v, p, r, rudder, sheet, math.sin(sheet),
+        _, outputs = self._rhs_detail(phi, psi, u, v, p, r, rudder, sheet, math.sin(sheet),
                                math.cos(sheet),
                                wind_speed * math.cos(wind_toward) - current_north,
                                wind_speed * math.sin(wind_toward) - current_east,
                                current_north, current_east, wave_x, wave_y, wave_k, wave_n,
-                               moving_mass, True)
+                               moving_mass)
         return outputs
+
+
+RK4_SIGNATURE = "UniTuple(float64, 8)(" + ", ".join(["float64"] * 20) + ")"
+"""numba signature of the step built by :func:`_build_rk4`: 20 floats in, the state out."""
+
+
+def _build_rk4(rhs, remainder):
+    """The classical 4th-order Runge-Kutta step over ``rhs`` (a closure, valid numba code).
+
+    ``rk4(x0, .., x7, rudder, sheet, wind_speed, wind_toward, current_north, current_east,
+    wave_x, wave_y, wave_k, wave_n, moving_mass, dt)`` returns the state at t + dt as a tuple,
+    the heading wrapped to [-pi, pi] by ``remainder`` (``math.remainder`` or, compiled,
+    ``sitl.accel.ieee_remainder``, the same exact function).
+    """
+    sin, cos = math.sin, math.cos
+    pi, two_pi = math.pi, 2.0 * math.pi
+
+    def rk4(x0, x1, x2, x3, x4, x5, x6, x7, rudder, sheet, wind_speed, wind_toward,
+            current_north, current_east, wave_x, wave_y, wave_k, wave_n, moving_mass, dt):
+        air_north = wind_speed * cos(wind_toward) - current_north
+        air_east = wind_speed * sin(wind_toward) - current_east
+        sin_sheet = sin(sheet)
+        cos_sheet = cos(sheet)
+        half = 0.5 * dt
+        # Nothing depends on the position (x0, x1): the stages pass the other six components,
+        # and only the final sums use the position rates a0..d0, a1..d1.
+        a0, a1, a2, a3, a4, a5, a6, a7 = rhs(
+            x2, x3, x4, x5, x6, x7,
+            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north,
+            current_east, wave_x, wave_y, wave_k, wave_n, moving_mass)
+        b0, b1, b2, b3, b4, b5, b6, b7 = rhs(
+            x2 + half * a2, x3 + half * a3, x4 + half * a4, x5 + half * a5, x6 + half * a6,
+            x7 + half * a7,
+            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north,
+            current_east, wave_x, wave_y, wave_k, wave_n, moving_mass)
+        c0, c1, c2, c3, c4, c5, c6, c7 = rhs(
+            x2 + half * b2, x3 + half * b3, x4 + half * b4, x5 + half * b5, x6 + half * b6,
+            x7 + half * b7,
+            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north,
+            current_east, wave_x, wave_y, wave_k, wave_n, moving_mass)
+        d0, d1, d2, d3, d4, d5, d6, d7 = rhs(
+            x2 + dt * c2, x3 + dt * c3, x4 + dt * c4, x5 + dt * c5, x6 + dt * c6, x7 + dt * c7,
+            rudder, sheet, sin_sheet, cos_sheet, air_north, air_east, current_north,
+            current_east, wave_x, wave_y, wave_k, wave_n, moving_mass)
+        sixth = dt / 6.0
+        heading = x3 + sixth * (a3 + 2.0 * (b3 + c3) + d3)
+        if heading > pi or heading < -pi:
+            heading = remainder(heading, two_pi)
+        return (
+            x0 + sixth * (a0 + 2.0 * (b0 + c0) + d0),
+            x1 + sixth * (a1 + 2.0 * (b1 + c1) + d1),
+            x2 + sixth * (a2 + 2.0 * (b2 + c2) + d2),
+            heading,
+            x4 + sixth * (a4 + 2.0 * (b4 + c4) + d4),
+            x5 + sixth * (a5 + 2.0 * (b5 + c5) + d5),
+            x6 + sixth * (a6 + 2.0 * (b6 + c6) + d6),
+            x7 + sixth * (a7 + 2.0 * (b7 + c7) + d7),
+        )
+
+    return rk4

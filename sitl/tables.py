@@ -146,11 +146,13 @@ class FoilTable:
         """
         return self._lookup(alpha)
 
-    def dense_table(self) -> tuple[list, float, int]:
+    def dense_table(self, arrays: bool = False) -> tuple[list | np.ndarray, float, int]:
         """The dense table over [0, pi] for a lookup inlined in a hot path (``sitl.plant``):
         ``(rows, 1 / step, last)``, rows[i] = (C_L, dC_L, C_D, dC_D) of interval i, last = the
-        index of the last interval. A lookup is exactly that of :meth:`lookup_function`."""
-        return self._rows, self._inv_step, self._intervals - 1
+        index of the last interval. A lookup is exactly that of :meth:`lookup_function`.
+        ``arrays``: rows as an (n, 4) float array of the same values (for numba code)."""
+        rows = np.array(self._rows, dtype=float) if arrays else self._rows
+        return rows, self._inv_step, self._intervals - 1
 
     def lookup_function(self) -> Callable[[float], tuple[float, float]]:
         """A closure ``f(alpha) -> (cl, cd)`` equal to :meth:`coefficients`, for the hot path.
@@ -250,19 +252,23 @@ class HullResistance:
         """
         return self._lookup(speed)
 
-    def dense_table(self) -> tuple[list, list, float, int, float]:
+    def dense_table(self, arrays: bool = False) -> tuple:
         """The dense part for a lookup inlined in a hot path (``sitl.plant``): ``(base, slope,
         1 / step, intervals, v_end)``; for 0 < speed < v_end the force is ``base[i] + (speed /
         step - i) * slope[i]``, i = min(int(speed / step), intervals - 1), exactly as in
-        :meth:`lookup_function` (which also covers speed >= v_end)."""
-        return self._base, self._slope, self._inv_step, self._intervals, self.table_end
+        :meth:`lookup_function` (which also covers speed >= v_end). ``arrays``: base and slope
+        as float arrays of the same values (for numba code)."""
+        base, slope = ((np.array(self._base), np.array(self._slope)) if arrays
+                       else (self._base, self._slope))
+        return base, slope, self._inv_step, self._intervals, self.table_end
 
-    def lookup_function(self) -> Callable[[float], float]:
-        """A closure ``f(speed) -> force`` equal to :meth:`force`, for the physics hot path."""
+    def lookup_function(self, arrays: bool = False) -> Callable[[float], float]:
+        """A closure ``f(speed) -> force`` equal to :meth:`force`, for the physics hot path
+        (``arrays``: over float arrays, a closure numba can compile, see :meth:`dense_table`)."""
         inv_step = self._inv_step
         intervals = self._intervals
         table_end = self.table_end
-        base, slope = self._base, self._slope
+        base, slope = self.dense_table(arrays)[:2]
         knot = self._cubic_knot
         c0, c1, c2, c3 = self._cubic
         cubic_end = self.cubic_end

@@ -321,3 +321,66 @@ def test_the_derivative_s_inlined_foil_lookups_are_the_tables(params, plant):
             speed2 = (-u + r * y) ** 2 + (-v - r * x + p * z) ** 2
             got = coefficients_behind(fx, fy, inflow, 0.5 * b.water_density * area * speed2)
             assert got == pytest.approx(table.coefficients(attack), rel=1e-9, abs=1e-9)
+
+
+def test_plant_backend_names(monkeypatch):
+    """``sitl.accel.resolve_backend``: the names, the environment variable, the errors."""
+    from sitl import accel
+
+    assert accel.resolve_backend("python") == "python"
+    assert accel.resolve_backend("auto") in ("python", "numba")
+    monkeypatch.setenv(accel.BACKEND_VARIABLE, "python")
+    assert YachtPlant(load_boat()).backend == "python"
+    with pytest.raises(ValueError, match="backend must be one of"):
+        accel.resolve_backend("fortran")
+    if not accel.numba_available():
+        with pytest.raises(ValueError, match="cannot be imported"):
+            accel.resolve_backend("numba")
+
+
+def test_ieee_remainder_is_math_remainder():
+    """The numba backend's remainder (CPython's algorithm) gives math.remainder's bits."""
+    from sitl import accel
+
+    rng = np.random.default_rng(5)
+    values = np.concatenate([rng.uniform(-40.0, 40.0, 20000), np.arange(-30, 31) * math.pi,
+                             np.arange(-30, 31) * 0.5, [0.0, -0.0, 1e-300, -1e300]]).tolist()
+    functions = [accel.ieee_remainder]
+    if accel.numba_available():
+        functions.append(accel.jit(accel.ieee_remainder, "test remainder"))
+    for function in functions:
+        for y in (2.0 * math.pi, 1.0, 0.25):
+            for x in values:
+                expected = math.remainder(x, y)
+                got = function(x, y)
+                assert got == expected and math.copysign(1.0, got) == math.copysign(1.0, expected)
+
+
+@pytest.mark.parametrize("restoring", ["ab", "gm"])
+def test_numba_step_is_bit_identical_to_python(restoring):
+    """The compiled RK4 step (sitl.accel) gives the pure-Python step's bits: random states over
+    the whole envelope (boom luffing and at +-sheet, attack angles past pi, the hull table's
+    extrapolation, headings wrapped), waves, current and the moving mass."""
+    from sitl import accel
+
+    if not accel.numba_available():
+        pytest.skip("numba is not installed")
+    params = load_boat(overrides={"moving_mass_enabled": True})
+    python = YachtPlant(params, restoring, backend="python")
+    compiled = YachtPlant(params, restoring, backend="numba")
+    assert compiled.backend == "numba"
+    rng = np.random.default_rng(11)
+    for _ in range(3000):
+        state = [rng.uniform(-500, 500), rng.uniform(-500, 500), rng.uniform(-0.8, 0.8),
+                 rng.choice([rng.uniform(-3.2, 3.2), math.pi - 1e-4, -math.pi + 1e-4]),
+                 rng.uniform(-2.0, 14.0), rng.uniform(-2.0, 2.0), rng.uniform(-0.5, 0.5),
+                 rng.uniform(-0.5, 0.5)]
+        env = EnvSample(*(float(x) for x in (
+            rng.uniform(0.0, 20.0), rng.uniform(-4.0, 4.0), rng.uniform(-1, 1), rng.uniform(-1, 1),
+            *rng.uniform(-3e3, 3e3, 4))))
+        rudder, sheet = float(rng.uniform(-0.7, 0.7)), float(rng.uniform(0.0, math.pi / 2))
+        moving = float(rng.choice([0.0, rng.uniform(-1.0, 1.0)]))
+        state = [float(x) for x in state]
+        expected = python.step(state, rudder, sheet, env, DT, moving)
+        got = compiled.step(state, rudder, sheet, env, DT, moving)
+        assert repr(got) == repr(expected)   # bit for bit, signs of zeros included
