@@ -8,6 +8,8 @@ import os
 
 import pytest
 
+from autopilot.guidance import GuidanceParams
+
 from tools.run import run_in_process
 from tools.scenario import load_scenario
 
@@ -63,7 +65,7 @@ def test_rectangle_zigzag_geometry(rectangle, leg_index, kind, dc_key, cone_deg,
           f"{min(gaps) if gaps else float('nan'):.1f} s, max |y_e| {leg['xte_max_whole_leg_m']:.1f} m")
     assert 0.5 * expected <= n <= 1.5 * expected
     assert leg["xte_max_whole_leg_m"] <= dc + 10.0
-    assert min(gaps) >= 15.0
+    assert min(gaps) >= GuidanceParams().min_maneuver_interval - 1e-9     # no chatter
 
 
 @pytest.mark.parametrize("leg_index", [0, 2])
