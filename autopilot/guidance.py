@@ -238,7 +238,13 @@ class GuidanceParams:
     irons_early_sheet_wind: float = tunable(
         6.0, "m/s", 0.0, 30.0, name="IRONS_SHEET_TWS",
         doc="below this true wind the sheet comes back in 15 deg inside the no-go cone's edge "
-            "when recovering from irons, above it at the edge (docs/seamanship.md#irons)")
+            "when recovering from irons, above it IRONS_LATE_DEG outside the edge "
+            "(docs/seamanship.md#irons)")
+    irons_build_late: float = tunable(
+        10.0, "deg", 0.0, 30.0, name="IRONS_LATE_DEG",
+        doc="at or above IRONS_SHEET_TWS, the sheet comes back in after irons once the bow is this "
+            "far outside the no-go cone: at the edge, slow, the sail's weather helm brought the "
+            "bow back in against the rudder (docs/seamanship.md#irons)")
     irons_build_timeout: float = tunable(
         60.0, "s", 1.0, 600.0, name="IRONS_BUILD_T",
         doc="longest time spent building speed after an irons recovery")

@@ -337,20 +337,25 @@ class Seamanship:
 
     def _irons_ease(self, time_s: float, true_wind_speed: float) -> float:
         """The sheet ease in irons: fully eased; in light air eased and held in by turns."""
-        if self._build_early(true_wind_speed) == 0.0 or self._recovery_since is None:
+        if (true_wind_speed >= self.params.irons_early_sheet_wind
+                or self._recovery_since is None):
             return 1.0
         phase = (time_s - self._recovery_since) % (_LIGHT_EASED_S + _LIGHT_HELD_IN_S)
         return 1.0 if phase < _LIGHT_EASED_S else 0.0
 
     def _build_early(self, true_wind_speed: float) -> float:
-        """How far inside the cone's edge the sheet comes back in after irons, rad.
+        """How far inside the cone's edge the sheet comes back in after irons, rad (< 0: outside).
 
         In light air (IRONS_SHEET_TWS) an eased sheet leaves the bow 30-40 deg off the wind in a
         seaway, with no drive for the rudder: sheeted in there, the sail drives the boat ahead
         and the bow falls off (docs/seamanship.md#irons). In a breeze a sail sheeted in inside
-        the cone holds the bow up against the rudder, and the eased sheet gets it to the edge.
+        the cone holds the bow up against the rudder, and the eased sheet gets it past the edge:
+        IRONS_LATE_DEG past it. Sheeted in at the edge, at 0.1-0.3 m/s, the sail's weather helm brought
+        the bow back into the cone against the rudder three times (a start head to wind in 9 m/s,
+        sea state 1: 125 s in irons; 48 s sheeted in 10 deg further off).
         """
-        return _BUILD_EARLY if true_wind_speed < self.params.irons_early_sheet_wind else 0.0
+        return (_BUILD_EARLY if true_wind_speed < self.params.irons_early_sheet_wind
+                else -self.params.irons_build_late)
 
     def _rebuild_margin(self, true_wind_speed: float) -> float:
         """How far inside the cone's edge a slow bow sends a speed build back to easing, rad:
