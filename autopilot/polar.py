@@ -22,6 +22,12 @@ import yaml
 _YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 DEFAULT_POLAR_FILE = Path(__file__).resolve().parent / "polar.yaml"
+_TWO_PI = 2.0 * math.pi
+_remainder = math.remainder
+_bisect_right = bisect.bisect_right
+#: Wind-speed resolution of the best-VMG-angle cache, m/s (the angle is searched at the wind
+#: rounded to it).
+_VMG_WIND_STEP = 0.05
 
 
 @dataclass(frozen=True)
@@ -42,6 +48,16 @@ class SpeedPolar:
     wind_speeds: tuple
     angles: tuple
     speeds: tuple
+
+    def __post_init__(self) -> None:
+        # Derived once (not fields): the grid's cell widths, the same differences speed() would
+        # take each call, and the best-VMG-angle caches (rounded wind -> angle) of each side.
+        object.__setattr__(self, "_wind_steps",
+                           tuple(b - a for a, b in zip(self.wind_speeds, self.wind_speeds[1:])))
+        object.__setattr__(self, "_angle_steps",
+                           tuple(b - a for a, b in zip(self.angles, self.angles[1:])))
+        object.__setattr__(self, "_vmg_upwind", {})
+        object.__setattr__(self, "_vmg_downwind", {})
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> "SpeedPolar":
@@ -79,14 +95,25 @@ class SpeedPolar:
         Below the lowest tabulated wind speed the speed scales in proportion to the wind (a
         displacement yacht in light air); above the highest it is held.
         """
-        twa = abs(math.remainder(true_wind_angle, 2.0 * math.pi))
+        twa = abs(_remainder(true_wind_angle, _TWO_PI))
         tws = true_wind_speed if true_wind_speed > 0.0 else 0.0
         ws = self.wind_speeds
+        angles = self.angles
+        if ws[0] < tws < ws[-1] and angles[0] < twa < angles[-1]:
+            # Inside the table (the usual case): both rows interpolated at the same column, the
+            # operations of _row_speed and of the wind interpolation below, in their order.
+            i = _bisect_right(ws, tws) - 1
+            j = _bisect_right(angles, twa) - 1
+            f = (tws - ws[i]) / self._wind_steps[i]
+            g = (twa - angles[j]) / self._angle_steps[j]
+            lower, upper = self.speeds[i], self.speeds[i + 1]
+            return ((1.0 - f) * ((1.0 - g) * lower[j] + g * lower[j + 1])
+                    + f * ((1.0 - g) * upper[j] + g * upper[j + 1]))
         if tws <= ws[0]:
             return self._row_speed(0, twa) * (tws / ws[0] if ws[0] > 0.0 else 1.0)
         if tws >= ws[-1]:
             return self._row_speed(len(ws) - 1, twa)
-        i = bisect.bisect_right(ws, tws) - 1
+        i = _bisect_right(ws, tws) - 1
         f = (tws - ws[i]) / (ws[i + 1] - ws[i])
         return (1.0 - f) * self._row_speed(i, twa) + f * self._row_speed(i + 1, twa)
 
@@ -105,13 +132,11 @@ class SpeedPolar:
                        step: float = math.radians(0.5)) -> float:
         """True wind angle of the best VMG board on a fine grid (continuous in the wind speed,
         unlike the table's 5 deg columns), rad; cached per 0.05 m/s of wind."""
-        key = (round(true_wind_speed / 0.05), upwind)
-        cache = self.__dict__.setdefault("_vmg_cache", {})
+        key = round(true_wind_speed / _VMG_WIND_STEP)
+        cache = self._vmg_upwind if upwind else self._vmg_downwind
         best = cache.get(key)
-        if best is not None:
-            return best
-        if key not in cache:
-            tws = key[0] * 0.05
+        if best is None:
+            tws = key * _VMG_WIND_STEP
             lo, hi = self.angles[0], self.angles[-1]
             best, best_vmg = (lo if upwind else hi), -math.inf
             n = int((hi - lo) / step) + 1
@@ -121,7 +146,7 @@ class SpeedPolar:
                 if vmg > best_vmg + 1e-12:
                     best, best_vmg = twa, vmg
             cache[key] = best
-        return cache[key]
+        return best
 
     def best_vmg(self, true_wind_speed: float, upwind: bool = True) -> tuple:
         """The board of best velocity made good toward (upwind) or away from the wind.

@@ -92,7 +92,9 @@ class Seamanship:
     def __init__(self, params, polar: SpeedPolar | None = None) -> None:
         self.params = params
         self.polar = polar if polar is not None else SpeedPolar.from_yaml()
-        self._boards_cache = {}         # (wind, polar, parameters) -> _boards' value
+        self._boards_cache = {}         # wind -> _boards' value for these two:
+        self._boards_polar = None       # the polar and
+        self._boards_params = None      # the parameter set the cached values belong to
         self.reset()
 
     def reset(self, keep_footing: bool = False) -> None:
@@ -115,22 +117,32 @@ class Seamanship:
         """(upwind board angle, downwind board angle, close-hauled polar speed) in this wind,
         computed once per wind value, polar and parameter set: guidance and this module ask
         for them several times per control step, with two or three wind estimates (the
-        guidance's filtered one, the navigation's), so a few are kept."""
-        p = self.params
-        key = (true_wind_speed, id(self.polar), p.vmg_boards, p.no_go_angle, p.dead_run_angle)
+        guidance's filtered one, the navigation's), so a few are kept. The cache is keyed on
+        the exact wind speed and belongs to one polar and one (frozen) parameter set: it starts
+        afresh when either is replaced."""
         cache = self._boards_cache
-        value = cache.get(key)
-        if value is None:
-            if not p.vmg_boards:
-                up, down = p.no_go_angle, p.dead_run_angle
-            else:
-                best = self.polar.best_vmg_angle(true_wind_speed, upwind=True)
-                up = best if best > p.no_go_angle else p.no_go_angle
-                best = math.pi - self.polar.best_vmg_angle(true_wind_speed, upwind=False)
-                down = best if best > p.dead_run_angle else p.dead_run_angle
-            if len(cache) >= _BOARDS_CACHED:
-                cache.clear()
-            value = cache[key] = (up, down, self.polar.speed(true_wind_speed, up))
+        value = cache.get(true_wind_speed)
+        if (value is not None and self._boards_polar is self.polar
+                and self._boards_params is self.params):
+            return value
+        return self._compute_boards(true_wind_speed)
+
+    def _compute_boards(self, true_wind_speed: float) -> tuple:
+        """:meth:`_boards`' value, computed and cached."""
+        p = self.params
+        cache = self._boards_cache
+        if (len(cache) >= _BOARDS_CACHED or self._boards_polar is not self.polar
+                or self._boards_params is not p):
+            cache.clear()
+            self._boards_polar, self._boards_params = self.polar, p
+        if not p.vmg_boards:
+            up, down = p.no_go_angle, p.dead_run_angle
+        else:
+            best = self.polar.best_vmg_angle(true_wind_speed, upwind=True)
+            up = best if best > p.no_go_angle else p.no_go_angle
+            best = math.pi - self.polar.best_vmg_angle(true_wind_speed, upwind=False)
+            down = best if best > p.dead_run_angle else p.dead_run_angle
+        value = cache[true_wind_speed] = (up, down, self.polar.speed(true_wind_speed, up))
         return value
 
     def upwind_board_angle(self, true_wind_speed: float) -> float:
