@@ -4,6 +4,8 @@ from __future__ import annotations
 import math
 
 TWO_PI = 2.0 * math.pi
+_PI = math.pi
+_remainder = math.remainder
 
 
 def wrap_pi(angle: float, snap: float = 0.0) -> float:
@@ -13,7 +15,7 @@ def wrap_pi(angle: float, snap: float = 0.0) -> float:
     rounding can land just past either end uses it). ``math.remainder`` is exact, so a wrapped
     angle keeps every bit of its offset from the nearest multiple of 2 pi.
     """
-    wrapped = math.remainder(angle, TWO_PI)   # in [-pi, pi]
-    if wrapped > math.pi - snap or wrapped <= -math.pi + snap:
-        return math.pi
+    wrapped = _remainder(angle, TWO_PI)   # in [-pi, pi]
+    if wrapped > _PI - snap or wrapped <= snap - _PI:
+        return _PI
     return wrapped
