@@ -5,7 +5,9 @@
 - the contract-frame decoder of a link against pymavlink's parser, on random, invalid and
   malformed datagrams over real UDP sockets; the autopilot's imports (its footprint);
 - the plant's cheap apparent wind against ``YachtPlant.outputs``;
-- the simulation's lazily computed outputs against an eager computation.
+- the simulation's lazily computed outputs against an eager computation;
+- the autopilot's records stored at once (``autopilot.types``) against the dataclass ``__init__``
+  they replace.
 """
 from __future__ import annotations
 
@@ -254,3 +256,29 @@ def test_the_autopilot_imports_no_numpy_and_no_mavutil():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120, check=True)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+@pytest.mark.parametrize("name", ["NavState", "GuidanceOutput", "CoreStatus"])
+def test_records_stored_at_once_are_the_dataclass_records(name):
+    import dataclasses
+    import inspect
+
+    from autopilot import types
+
+    cls = getattr(types, name)
+    record_fields = dataclasses.fields(cls)
+    # The signature the dataclass would have generated: the fields in order, their defaults.
+    expected = [(f.name, inspect.Parameter.empty if f.default is dataclasses.MISSING
+                 else f.default) for f in record_fields]
+    parameters = list(inspect.signature(cls.__init__).parameters.values())[1:]
+    assert [(q.name, q.default) for q in parameters] == expected
+    values = {f.name: float(i) for i, f in enumerate(record_fields)}
+    positional = cls(*values.values())
+    keyword = cls(**values)
+    assert vars(positional) == vars(keyword) == values
+    assert positional == keyword and hash(positional) == hash(keyword)
+    assert dataclasses.replace(positional, **{record_fields[0].name: -1.0}) != positional
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        setattr(positional, record_fields[0].name, 2.0)
+    with pytest.raises(TypeError):
+        cls(*values.values(), 0.0)
