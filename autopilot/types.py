@@ -5,38 +5,11 @@ Units are SI, angles in radians. See docs/architecture.md for the conventions.
 from __future__ import annotations
 
 import enum
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Optional
 
+from navlib.records import stored_at_once
 
-def _stored_at_once(cls):
-    """Give a frozen dataclass an ``__init__`` that stores every field in one assignment.
-
-    The ``__init__`` a frozen dataclass is generated with sets each field through
-    ``object.__setattr__``, about 1,500 machine instructions a field in CPython 3.11 (30,000 for
-    a :class:`NavState`); the navigation state, the guidance output and the core's status are
-    built every control period. This one has the same signature (the fields in order, their
-    defaults) and sets the instance dictionary at once; the class stays a frozen dataclass
-    (assignment raises, equality, hashing, ``replace`` and ``fields`` as before). Only for
-    classes without ``__post_init__``, ``init=False`` fields or default factories.
-    """
-    record_fields = fields(cls)
-    if hasattr(cls, "__post_init__") or any(
-            not f.init or f.default_factory is not MISSING for f in record_fields):
-        raise TypeError(f"{cls.__name__}: only plain frozen fields can be stored at once")
-    defaults = {f"_default_{f.name}": f.default for f in record_fields
-                if f.default is not MISSING}
-    parameters = ", ".join(f.name if f.default is MISSING else f"{f.name}=_default_{f.name}"
-                           for f in record_fields)
-    items = ", ".join(f"{f.name!r}: {f.name}" for f in record_fields)
-    namespace = {"_set": object.__setattr__, **defaults}
-    exec(f"def __init__(self, {parameters}):\n    _set(self, '__dict__', {{{items}}})\n",
-         namespace)
-    init = namespace["__init__"]
-    init.__qualname__ = f"{cls.__qualname__}.__init__"
-    init.__module__ = cls.__module__
-    cls.__init__ = init
-    return cls
 
 
 class EventKind(str, enum.Enum):
@@ -93,7 +66,7 @@ def event_names(events) -> tuple:
     return tuple(str(e) for e in events)
 
 
-@_stored_at_once
+@stored_at_once
 @dataclass(frozen=True)
 class NavState:
     """The navigation state estimated from the measurements alone.
@@ -123,7 +96,7 @@ class NavState:
     valid: bool = True           # every sensor seen and none stale
 
 
-@_stored_at_once
+@stored_at_once
 @dataclass(frozen=True)
 class GuidanceOutput:
     """What the guidance law hands to the controllers (paper Eqs. 14-27, 31)."""
@@ -160,7 +133,7 @@ class ControlOutput:
     signals: dict = field(default_factory=dict)
 
 
-@_stored_at_once
+@stored_at_once
 @dataclass(frozen=True)
 class CoreStatus:
     """What one :meth:`autopilot.core.AutopilotCore.step` did: the command and the state after it."""

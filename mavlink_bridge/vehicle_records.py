@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from typing import Union
 
 from navlib.angles import wrap_pi
+from navlib.records import stored_at_once
 
 from .dialect import sailboat as mavlink
 
@@ -221,6 +222,7 @@ def wrap_angle(angle_rad: float) -> float:
 # ---------------------------------------------------------------------------------------------
 # Records
 # ---------------------------------------------------------------------------------------------
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class GpsRecord:
     """A GNSS fix: boat -> autopilot as ``GPS_INPUT`` (id 232), nominal 5 Hz.
@@ -279,6 +281,7 @@ class GpsRecord:
         _validate(self, self._CHECKS)
 
 
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class AttitudeRecord:
     """Compass heading, heel and rates (AHRS): boat -> autopilot as ``ATTITUDE`` (id 30), 20 Hz.
@@ -319,6 +322,7 @@ class AttitudeRecord:
         _validate(self, self._CHECKS)
 
 
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class ApparentWindRecord:
     """Masthead anemometer: boat -> autopilot as ``SAILBOAT_APPARENT_WIND`` (id 58700), 10 Hz.
@@ -349,6 +353,7 @@ class ApparentWindRecord:
         _validate(self, self._CHECKS)
 
 
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class ActuatorCommandRecord:
     """Rudder and sheet command: autopilot -> boat as ``HIL_ACTUATOR_CONTROLS`` (id 93).
@@ -385,6 +390,7 @@ class ActuatorCommandRecord:
         _validate(self, self._CHECKS)
 
 
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class ActuatorFeedbackRecord:
     """Actual actuator angles after the servo lag: boat -> autopilot as ``ACTUATOR_OUTPUT_STATUS``
@@ -422,6 +428,7 @@ class ActuatorFeedbackRecord:
         _validate(self, self._CHECKS)
 
 
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class FrameEndRecord:
     """Lockstep frame marker: SITL -> autopilot as ``SAILBOAT_FRAME_END`` (id 58701), once per frame.

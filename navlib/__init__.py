@@ -6,5 +6,6 @@ A leaf package: it imports nothing else of the project (an import-linter contrac
 - :mod:`navlib.angles`: angle wrapping;
 - :mod:`navlib.geodesy`: the local tangent plane about home on WGS-84, both directions;
 - :mod:`navlib.filters`: exact first-order low-pass steps;
-- :mod:`navlib.persistence`: atomic file replacement.
+- :mod:`navlib.persistence`: atomic file replacement;
+- :mod:`navlib.records`: frozen dataclass records built cheaply.
 """

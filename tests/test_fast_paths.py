@@ -11,6 +11,7 @@
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import random
 
@@ -258,27 +259,39 @@ def test_the_autopilot_imports_no_numpy_and_no_mavutil():
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
 
 
-@pytest.mark.parametrize("name", ["NavState", "GuidanceOutput", "CoreStatus"])
-def test_records_stored_at_once_are_the_dataclass_records(name):
-    import dataclasses
-    import inspect
 
+def _stored_records():
     from autopilot import types
 
-    cls = getattr(types, name)
+    # (class, valid field values): the autopilot's records, then one of each vehicle-link record.
+    for cls in (types.NavState, types.GuidanceOutput, types.CoreStatus):
+        yield cls, tuple(float(i) for i in range(len(dataclasses.fields(cls))))
+    for record in list(_records(random.Random(3), 1)):
+        yield type(record), dataclasses.astuple(record)
+
+
+@pytest.mark.parametrize("cls, values", list(_stored_records()),
+                         ids=lambda x: x.__name__ if isinstance(x, type) else "")
+def test_records_stored_at_once_are_the_dataclass_records(cls, values):
+    """navlib.records.stored_at_once: the same signature, fields, equality, hashing,
+    ``replace`` and frozenness as the dataclass ``__init__`` it replaces (slots kept)."""
+    import inspect
+
     record_fields = dataclasses.fields(cls)
     # The signature the dataclass would have generated: the fields in order, their defaults.
     expected = [(f.name, inspect.Parameter.empty if f.default is dataclasses.MISSING
                  else f.default) for f in record_fields]
     parameters = list(inspect.signature(cls.__init__).parameters.values())[1:]
     assert [(q.name, q.default) for q in parameters] == expected
-    values = {f.name: float(i) for i, f in enumerate(record_fields)}
-    positional = cls(*values.values())
-    keyword = cls(**values)
-    assert vars(positional) == vars(keyword) == values
+    named = {f.name: value for f, value in zip(record_fields, values)}
+    positional = cls(*values)
+    keyword = cls(**named)
+    assert dataclasses.astuple(positional) == dataclasses.astuple(keyword) == tuple(values)
     assert positional == keyword and hash(positional) == hash(keyword)
-    assert dataclasses.replace(positional, **{record_fields[0].name: -1.0}) != positional
+    changed = "time_s" if "time_s" in named else record_fields[0].name
+    assert dataclasses.replace(positional, **{changed: 0.5}) != positional
+    assert hasattr(positional, "__dict__") != ("__slots__" in cls.__dict__)
     with pytest.raises(dataclasses.FrozenInstanceError):
         setattr(positional, record_fields[0].name, 2.0)
     with pytest.raises(TypeError):
-        cls(*values.values(), 0.0)
+        cls(*values, 0.0)
