@@ -135,14 +135,18 @@ class FuzzyBasis:
         # 1 / (2 z_i^2) of Eq. (10), precomputed for the hot loop.
         self._half_inv_var = tuple(1.0 / (2.0 * z * z) for z in self.widths)
 
-    def _weights(self, u: float, v: float, p: float, r: float) -> list:
-        """Rule firing strengths prod_i mu(zeta_i) of Eq. (8), scaled by exp(-max exponent)."""
+    def _exponents(self, u: float, v: float, p: float, r: float) -> list:
+        """The exponents of the rule firing strengths prod_i mu(zeta_i), Eqs. (8), (10)."""
         hu, hv, hp, hr = self._half_inv_var
-        exponents = [
+        return [
             -((u - cu) * (u - cu) * hu + (v - cv) * (v - cv) * hv
               + (p - cp) * (p - cp) * hp + (r - cr) * (r - cr) * hr)
             for cu, cv, cp, cr in self.centres
         ]
+
+    def _weights(self, u: float, v: float, p: float, r: float) -> list:
+        """Rule firing strengths prod_i mu(zeta_i) of Eq. (8), scaled by exp(-max exponent)."""
+        exponents = self._exponents(u, v, p, r)
         top = max(exponents)
         exp = math.exp
         return [exp(e - top) for e in exponents]
@@ -174,10 +178,13 @@ class FuzzyBasis:
 
         Parameters and units as in :meth:`evaluate`. Non-finite inputs are the caller's to guard.
         """
-        weights = self._weights(u, v, p, r)
+        exponents = self._exponents(u, v, p, r)
+        top = max(exponents)
+        exp = math.exp
         total = 0.0
         squares = 0.0
-        for w in weights:
+        for e in exponents:
+            w = exp(e - top)          # the weights of _weights, summed as they are made
             total += w
             squares += w * w
         return math.sqrt(squares) / total

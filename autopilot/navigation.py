@@ -110,8 +110,9 @@ def _as_config(config) -> NavigationConfig:
 
 
 def _all_finite(*values: float) -> bool:
+    isfinite = math.isfinite
     for value in values:
-        if not math.isfinite(value):
+        if not isfinite(value):
             return False
     return True
 

@@ -220,8 +220,9 @@ class PaperController:
         set_speed = guidance.set_speed
         inputs = (u, v, roll_rate, r, phi, psi, awa_from, nav.apparent_wind_speed, nav.sideslip,
                   psi_d, psi_d_rate, psi_r, x_e, set_speed, guidance.speed_ref, dt)
+        isfinite = math.isfinite
         for value in inputs:
-            if not math.isfinite(value):
+            if not isfinite(value):
                 # Non-finite input: keep the last command and do not touch the filters.
                 last = self._last_output
                 return ControlOutput(last.rudder, last.sheet, last.sail_angle,

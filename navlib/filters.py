@@ -3,16 +3,18 @@ from __future__ import annotations
 
 import math
 
+_exp = math.exp
+
 
 def lowpass_gain(dt: float, tau: float) -> float:
     """Fraction of the way to the input that a first-order lag of time constant ``tau`` (s)
     covers in ``dt`` (s): 1 - exp(-dt / tau), exact for any dt / tau."""
-    return 1.0 - math.exp(-dt / tau)
+    return 1.0 - _exp(-dt / tau)
 
 
 def lowpass(value: float, target: float, dt: float, tau: float) -> float:
     """One exact step of ``tau dx/dt = target - x`` over ``dt`` with ``target`` held."""
-    return value + lowpass_gain(dt, tau) * (target - value)
+    return value + (1.0 - _exp(-dt / tau)) * (target - value)     # lowpass_gain, inline
 
 
 class DirectionLowPass:
@@ -41,7 +43,7 @@ class DirectionLowPass:
             self._c, self._s = c, s
             self.valid = True
         elif dt > 0.0:
-            gain = lowpass_gain(dt, self._tau)
+            gain = 1.0 - _exp(-dt / self._tau)                       # lowpass_gain, inline
             self._c += gain * (c - self._c)
             self._s += gain * (s - self._s)
         self.direction = math.atan2(self._s, self._c)
