@@ -178,31 +178,40 @@ _ANY = (-math.inf, math.inf)
 
 
 def _float_field(name: str, bounds: tuple[float, float] = _ANY) -> tuple:
-    """A float field's check for :func:`_validate`: finite, in [low, high]."""
+    """A float field's check for :func:`_validator`: finite, in [low, high]."""
     return name, bounds[0], bounds[1], False
 
 
 def _integer_field(name: str, low: int, high: int) -> tuple:
-    """An integer field's check for :func:`_validate`: an exact integer in [low, high]."""
+    """An integer field's check for :func:`_validator`: an exact integer in [low, high]."""
     return name, low, high, True
 
 
-def _validate(record: object, checks: tuple, isfinite=math.isfinite) -> None:
-    """Check the fields of a record in the order of ``checks``, coercing and storing them.
+def _validator(checks: tuple):
+    """A record's ``__post_init__``: check its fields in the order of ``checks``, coercing and
+    storing them.
 
     A value that is already what the field holds (a finite ``float`` within its bounds, an
     ``int`` within its range) is left as it is, in a few operations: :func:`_finite` and
     :func:`_integer` would store the very same object. Anything else goes through them, which
-    coerce it or raise :class:`InvalidRecordError` with the field's name.
+    coerce it or raise :class:`InvalidRecordError` with the field's name. The checks are
+    written out as one function per record type (no loop over the checks, no ``getattr``): a
+    record is validated at each end of the link for every message.
     """
-    for name, low, high, integer in checks:
-        value = getattr(record, name)
+    namespace = {"isfinite": math.isfinite, "_finite": _finite, "_integer": _integer}
+    lines = ["def __post_init__(record):"]
+    for k, (name, low, high, integer) in enumerate(checks):
+        namespace[f"low_{k}"], namespace[f"high_{k}"] = low, high
+        bounds = f"low_{k} <= value <= high_{k}"
+        lines.append(f"    value = record.{name}")
         if integer:
-            if type(value) is int and low <= value <= high:
-                continue
-            _integer(record, name, low, high)
-        elif not (type(value) is float and low <= value <= high and isfinite(value)):
-            _finite(record, name, low, high)
+            lines.append(f"    if not (type(value) is int and {bounds}):")
+            lines.append(f"        _integer(record, {name!r}, low_{k}, high_{k})")
+        else:
+            lines.append(f"    if not (type(value) is float and {bounds} and isfinite(value)):")
+            lines.append(f"        _finite(record, {name!r}, low_{k}, high_{k})")
+    exec("\n".join(lines) + "\n", namespace)
+    return namespace["__post_init__"]
 
 
 _TIME_CHECK = _float_field("time_s", (0.0, MAX_TIME_S))
@@ -277,8 +286,7 @@ class GpsRecord:
         _float_field("eph_m", (0.0, MAX_POSITION_ACCURACY_M)),
     )
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
 @stored_at_once
@@ -318,8 +326,7 @@ class AttitudeRecord:
         _float_field("yaw_rate_rps", _ANGULAR_RATE),
     )
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
 @stored_at_once
@@ -349,8 +356,7 @@ class ApparentWindRecord:
         _float_field("angle_rad"),
     )
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
 @stored_at_once
@@ -386,8 +392,7 @@ class ActuatorCommandRecord:
         _float_field("sheet_rad"),
     )
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
 @stored_at_once
@@ -424,8 +429,7 @@ class ActuatorFeedbackRecord:
         _float_field("sail_angle_rad", (-math.pi, math.pi)),
     )
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
 @stored_at_once
@@ -446,8 +450,7 @@ class FrameEndRecord:
 
     _CHECKS = (_integer_field("frame", 0, MAX_FRAME), _TIME_CHECK)
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
 VehicleRecord = Union[
