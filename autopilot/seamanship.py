@@ -197,12 +197,12 @@ class Seamanship:
     def tack_speed(self, true_wind_speed: float) -> float:
         """Speed U a tack needs in this wind, m/s (see the module docstring)."""
         p = self.params
-        need = p.tack_speed_ratio * self.close_hauled_speed(true_wind_speed)
+        need = p.tack_speed_ratio * self._boards(true_wind_speed)[2]      # close-hauled speed
         return need if need > p.tack_min_speed else p.tack_min_speed
 
     def irons_speed(self, true_wind_speed: float) -> float:
         """Speed U under which a boat with its bow in the no-go cone is in irons, m/s."""
-        return self.params.irons_speed_ratio * self.close_hauled_speed(true_wind_speed)
+        return self.params.irons_speed_ratio * self._boards(true_wind_speed)[2]   # close-hauled
 
     def tack_started(self, time_s: float, new_side: int) -> None:
         """A tack onto ``new_side`` (+1: bow ends clockwise of the wind) begins now."""
