@@ -5,6 +5,7 @@ import math
 
 TWO_PI = 2.0 * math.pi
 _PI = math.pi
+_MINUS_PI = -math.pi
 _remainder = math.remainder
 
 
@@ -16,6 +17,9 @@ def wrap_pi(angle: float, snap: float = 0.0) -> float:
     angle keeps every bit of its offset from the nearest multiple of 2 pi.
     """
     wrapped = _remainder(angle, TWO_PI)   # in [-pi, pi]
-    if wrapped > _PI - snap or wrapped <= snap - _PI:
+    if snap:
+        if wrapped > _PI - snap or wrapped <= snap - _PI:
+            return _PI
+    elif wrapped <= _MINUS_PI:            # no snap: only -pi itself moves (to +pi)
         return _PI
     return wrapped
