@@ -8,6 +8,9 @@ import enum
 from dataclasses import dataclass, field
 from typing import Optional
 
+from navlib.records import stored_at_once
+
+
 
 class EventKind(str, enum.Enum):
     """What happened in a step (the value is the event's name in logs and summaries)."""
@@ -63,6 +66,7 @@ def event_names(events) -> tuple:
     return tuple(str(e) for e in events)
 
 
+@stored_at_once
 @dataclass(frozen=True)
 class NavState:
     """The navigation state estimated from the measurements alone.
@@ -92,6 +96,7 @@ class NavState:
     valid: bool = True           # every sensor seen and none stale
 
 
+@stored_at_once
 @dataclass(frozen=True)
 class GuidanceOutput:
     """What the guidance law hands to the controllers (paper Eqs. 14-27, 31)."""
@@ -128,6 +133,7 @@ class ControlOutput:
     signals: dict = field(default_factory=dict)
 
 
+@stored_at_once
 @dataclass(frozen=True)
 class CoreStatus:
     """What one :meth:`autopilot.core.AutopilotCore.step` did: the command and the state after it."""

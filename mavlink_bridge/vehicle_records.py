@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from typing import Union
 
 from navlib.angles import wrap_pi
+from navlib.records import stored_at_once
 
 from .dialect import sailboat as mavlink
 
@@ -177,31 +178,40 @@ _ANY = (-math.inf, math.inf)
 
 
 def _float_field(name: str, bounds: tuple[float, float] = _ANY) -> tuple:
-    """A float field's check for :func:`_validate`: finite, in [low, high]."""
+    """A float field's check for :func:`_validator`: finite, in [low, high]."""
     return name, bounds[0], bounds[1], False
 
 
 def _integer_field(name: str, low: int, high: int) -> tuple:
-    """An integer field's check for :func:`_validate`: an exact integer in [low, high]."""
+    """An integer field's check for :func:`_validator`: an exact integer in [low, high]."""
     return name, low, high, True
 
 
-def _validate(record: object, checks: tuple, isfinite=math.isfinite) -> None:
-    """Check the fields of a record in the order of ``checks``, coercing and storing them.
+def _validator(checks: tuple):
+    """A record's ``__post_init__``: check its fields in the order of ``checks``, coercing and
+    storing them.
 
     A value that is already what the field holds (a finite ``float`` within its bounds, an
     ``int`` within its range) is left as it is, in a few operations: :func:`_finite` and
     :func:`_integer` would store the very same object. Anything else goes through them, which
-    coerce it or raise :class:`InvalidRecordError` with the field's name.
+    coerce it or raise :class:`InvalidRecordError` with the field's name. The checks are
+    written out as one function per record type (no loop over the checks, no ``getattr``): a
+    record is validated at each end of the link for every message.
     """
-    for name, low, high, integer in checks:
-        value = getattr(record, name)
+    namespace = {"isfinite": math.isfinite, "_finite": _finite, "_integer": _integer}
+    lines = ["def __post_init__(record):"]
+    for k, (name, low, high, integer) in enumerate(checks):
+        namespace[f"low_{k}"], namespace[f"high_{k}"] = low, high
+        bounds = f"low_{k} <= value <= high_{k}"
+        lines.append(f"    value = record.{name}")
         if integer:
-            if type(value) is int and low <= value <= high:
-                continue
-            _integer(record, name, low, high)
-        elif not (type(value) is float and low <= value <= high and isfinite(value)):
-            _finite(record, name, low, high)
+            lines.append(f"    if not (type(value) is int and {bounds}):")
+            lines.append(f"        _integer(record, {name!r}, low_{k}, high_{k})")
+        else:
+            lines.append(f"    if not (type(value) is float and {bounds} and isfinite(value)):")
+            lines.append(f"        _finite(record, {name!r}, low_{k}, high_{k})")
+    exec("\n".join(lines) + "\n", namespace)
+    return namespace["__post_init__"]
 
 
 _TIME_CHECK = _float_field("time_s", (0.0, MAX_TIME_S))
@@ -221,6 +231,7 @@ def wrap_angle(angle_rad: float) -> float:
 # ---------------------------------------------------------------------------------------------
 # Records
 # ---------------------------------------------------------------------------------------------
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class GpsRecord:
     """A GNSS fix: boat -> autopilot as ``GPS_INPUT`` (id 232), nominal 5 Hz.
@@ -275,10 +286,10 @@ class GpsRecord:
         _float_field("eph_m", (0.0, MAX_POSITION_ACCURACY_M)),
     )
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class AttitudeRecord:
     """Compass heading, heel and rates (AHRS): boat -> autopilot as ``ATTITUDE`` (id 30), 20 Hz.
@@ -315,10 +326,10 @@ class AttitudeRecord:
         _float_field("yaw_rate_rps", _ANGULAR_RATE),
     )
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class ApparentWindRecord:
     """Masthead anemometer: boat -> autopilot as ``SAILBOAT_APPARENT_WIND`` (id 58700), 10 Hz.
@@ -345,10 +356,10 @@ class ApparentWindRecord:
         _float_field("angle_rad"),
     )
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class ActuatorCommandRecord:
     """Rudder and sheet command: autopilot -> boat as ``HIL_ACTUATOR_CONTROLS`` (id 93).
@@ -381,10 +392,10 @@ class ActuatorCommandRecord:
         _float_field("sheet_rad"),
     )
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class ActuatorFeedbackRecord:
     """Actual actuator angles after the servo lag: boat -> autopilot as ``ACTUATOR_OUTPUT_STATUS``
@@ -418,10 +429,10 @@ class ActuatorFeedbackRecord:
         _float_field("sail_angle_rad", (-math.pi, math.pi)),
     )
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
+@stored_at_once
 @dataclass(frozen=True, slots=True)
 class FrameEndRecord:
     """Lockstep frame marker: SITL -> autopilot as ``SAILBOAT_FRAME_END`` (id 58701), once per frame.
@@ -439,8 +450,7 @@ class FrameEndRecord:
 
     _CHECKS = (_integer_field("frame", 0, MAX_FRAME), _TIME_CHECK)
 
-    def __post_init__(self) -> None:
-        _validate(self, self._CHECKS)
+    __post_init__ = _validator(_CHECKS)
 
 
 VehicleRecord = Union[

@@ -5,10 +5,13 @@
 - the contract-frame decoder of a link against pymavlink's parser, on random, invalid and
   malformed datagrams over real UDP sockets; the autopilot's imports (its footprint);
 - the plant's cheap apparent wind against ``YachtPlant.outputs``;
-- the simulation's lazily computed outputs against an eager computation.
+- the simulation's lazily computed outputs against an eager computation;
+- the autopilot's records stored at once (``autopilot.types``) against the dataclass ``__init__``
+  they replace.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import random
 
@@ -254,3 +257,41 @@ def test_the_autopilot_imports_no_numpy_and_no_mavutil():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120, check=True)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+
+def _stored_records():
+    from autopilot import types
+
+    # (class, valid field values): the autopilot's records, then one of each vehicle-link record.
+    for cls in (types.NavState, types.GuidanceOutput, types.CoreStatus):
+        yield cls, tuple(float(i) for i in range(len(dataclasses.fields(cls))))
+    for record in list(_records(random.Random(3), 1)):
+        yield type(record), dataclasses.astuple(record)
+
+
+@pytest.mark.parametrize("cls, values", list(_stored_records()),
+                         ids=lambda x: x.__name__ if isinstance(x, type) else "")
+def test_records_stored_at_once_are_the_dataclass_records(cls, values):
+    """navlib.records.stored_at_once: the same signature, fields, equality, hashing,
+    ``replace`` and frozenness as the dataclass ``__init__`` it replaces (slots kept)."""
+    import inspect
+
+    record_fields = dataclasses.fields(cls)
+    # The signature the dataclass would have generated: the fields in order, their defaults.
+    expected = [(f.name, inspect.Parameter.empty if f.default is dataclasses.MISSING
+                 else f.default) for f in record_fields]
+    parameters = list(inspect.signature(cls.__init__).parameters.values())[1:]
+    assert [(q.name, q.default) for q in parameters] == expected
+    named = {f.name: value for f, value in zip(record_fields, values)}
+    positional = cls(*values)
+    keyword = cls(**named)
+    assert dataclasses.astuple(positional) == dataclasses.astuple(keyword) == tuple(values)
+    assert positional == keyword and hash(positional) == hash(keyword)
+    changed = "time_s" if "time_s" in named else record_fields[0].name
+    assert dataclasses.replace(positional, **{changed: 0.5}) != positional
+    assert hasattr(positional, "__dict__") != ("__slots__" in cls.__dict__)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        setattr(positional, record_fields[0].name, 2.0)
+    with pytest.raises(TypeError):
+        cls(*values, 0.0)
