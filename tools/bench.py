@@ -4,11 +4,15 @@
 (every family, all keys in one JSON). Targets (this 2-core machine):
 
 - ``plant``: ``plant_step_us``, the median time of one RK4 physics step with environment (gusts,
-  waves) and sensors, over at least 10,000 steps; target <= 100 us.
+  waves) and sensors, over at least 10,000 steps, on the default plant backend
+  (``plant_backend``: numba where installed, ``sitl.accel``), and ``plant_step_python_us`` on the
+  pure-Python one; target <= 25 us.
 - ``control``: ``control_step_us``, the median time of one navigation + guidance + control step,
-  target <= 100 us; ``inprocess_rtf``, the in-process real-time factor on the rectangle.
-- ``hil``: ``hil_rtf`` (lockstep over UDP, target >= 100), ``latency_p50_ms`` / ``latency_p99_ms``
-  (targets 1 and 3 ms), ``rt_jitter_p99_ms`` (real time at 20 Hz, target <= 2 ms).
+  target <= 25 us; ``inprocess_rtf``, the in-process real-time factor on the rectangle (target
+  >= 800).
+- ``hil``: ``hil_rtf`` (lockstep over UDP, target >= 300 and 0.4 of the link floor),
+  ``latency_p50_ms`` / ``latency_p99_ms`` (targets 1 and 3 ms), ``rt_jitter_p99_ms`` (real time
+  at 20 Hz, target <= 2 ms).
 - ``link``: the vehicle link's floor (``tools.perf.link_floor``): the same messages per control
   step, two processes, pymavlink over loopback UDP, nothing computed: ``link_floor_step_us``,
   ``link_floor_rtf``; ``hil`` measures it too and gives ``hil_fraction_of_floor``. Under other
@@ -56,16 +60,39 @@ def _median_us(samples_ns):
 
 
 def bench_plant(steps=20000):
-    """Median time of one physics step (environment sample + sensors + servos + RK4), us."""
+    """Median time of one physics step (environment sample + sensors + servos + RK4), us: with
+    the default plant backend (numba where installed, ``sitl.accel``) and with the pure-Python
+    one (``plant_step_python_us``)."""
+    from sitl import accel
+
+    res = {"plant_backend": accel.resolve_backend()}
+    res["plant_step_us"] = _plant_step_us(steps, None)
+    res["plant_step_python_us"] = (res["plant_step_us"] if res["plant_backend"] == "python"
+                                   else _plant_step_us(steps, "python"))
+    res["plant_steps"] = steps
+    return res
+
+
+def _plant_step_us(steps, backend):
     from tools.scenario import load_scenario
+    from sitl import accel
     from sitl.simulation import Simulation
 
     sc = load_scenario(RECTANGLE)
     init = list(sc.initial_state)
     init[4] = 4.0
     init[3] = 1.5708  # beam reach in the scenario's wind
-    sim = Simulation(init, sc.home_lat_deg, sc.home_lon_deg, sc.environment, sc.sensors,
-                     seed=1, physics_dt=sc.physics_dt_s)
+    saved = os.environ.get(accel.BACKEND_VARIABLE)
+    if backend is not None:
+        os.environ[accel.BACKEND_VARIABLE] = backend
+    try:
+        sim = Simulation(init, sc.home_lat_deg, sc.home_lon_deg, sc.environment, sc.sensors,
+                         seed=1, physics_dt=sc.physics_dt_s)
+    finally:
+        if saved is None:
+            os.environ.pop(accel.BACKEND_VARIABLE, None)
+        else:
+            os.environ[accel.BACKEND_VARIABLE] = saved
     sim.command(0.0, 0.5)
     clock = time.perf_counter_ns
     for _ in range(500):  # warm-up
@@ -75,7 +102,7 @@ def bench_plant(steps=20000):
         t0 = clock()
         sim.step()
         samples.append(clock() - t0)
-    return {"plant_step_us": round(_median_us(samples), 2), "plant_steps": steps}
+    return round(_median_us(samples), 2)
 
 
 def bench_control(steps=20000, rtf=True):

@@ -397,6 +397,12 @@ def write_report(results, path=REPORT):
         "HIL_ACTUATOR_CONTROLS down, pymavlink over loopback UDP between two processes, nothing",
         "computed); `hil_fraction_of_floor` = `hil_rtf` / `link_floor_rtf`.",
         "",
+        f"The simulator's physics step ran on the `{bench.get('plant_backend', '?')}` backend "
+        "(`sitl.accel`: numba compiles the plant's own derivative and RK4 closures when the",
+        "`fast` extra is installed; `SITL_PLANT_BACKEND=python` runs the closures as Python).",
+        "The two give the same states to the last bit (tests/test_plant.py compares them over",
+        "3000 random states); `plant_step_python_us` is the pure-Python step of the same run.",
+        "",
     ]
     lines += _footprint_section(results.get("footprint"))
     lines += _comparison_section(results.get("baseline"), {**bench, **(results.get("footprint") or {})})
@@ -433,7 +439,8 @@ def _footprint_section(figures):
 
 
 #: Figures of the before/after table, with how to read them (higher or lower is better).
-COMPARED = (("plant_step_us", "lower"), ("control_step_us", "lower"),
+COMPARED = (("plant_step_us", "lower"), ("plant_step_python_us", "lower"),
+            ("control_step_us", "lower"),
             ("inprocess_cpu_rtf", "higher"), ("inprocess_rtf", "higher"),
             ("hil_cpu_rtf", "higher"), ("hil_rtf", "higher"), ("link_floor_rtf", "higher"),
             ("hil_fraction_of_floor", "higher"), ("footprint_autopilot_rss_mb", "lower"),
