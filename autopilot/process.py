@@ -46,6 +46,7 @@ from mavlink_bridge import vehicle_link as vl
 from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
     MAV_AUTOPILOT_GENERIC, MAV_MODE_FLAG_SAFETY_ARMED, MAV_TYPE_SURFACE_BOAT)
 from mavlink_bridge.mission import HomePosition, MissionStore
+from navlib.cli import attach_negative_lists
 from navlib.persistence import atomic_write_text
 
 #: Real time: heartbeats, ground-station traffic and link checks are not started when the next
@@ -618,7 +619,8 @@ def build_parser():
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(attach_negative_lists(argv, ("--home",)))
     if args.rate <= 0 or not math.isfinite(args.rate):
         print("autopilot: error: --rate must be positive", file=sys.stderr)
         return 2

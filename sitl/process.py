@@ -38,6 +38,7 @@ from mavlink_bridge import vehicle_link as vl
 from mavlink_bridge.nmea_link import NmeaOutput
 from sitl.sensors import SENSOR_NAMES, AhrsMeasurement, AnemometerMeasurement, GpsMeasurement
 from sitl.latency_stats import LatencyStats  # noqa: F401 (re-exported)
+from navlib.cli import attach_negative_lists
 from sitl.simulation import Simulation
 from sitl.truth_log import TRUTH_COLUMNS, open_truth_log, truth_row  # noqa: F401 (re-exported)
 from mavlink_bridge.dialect.sailboat import (  # MAVLink numbers: the dialect is their one source
@@ -556,7 +557,8 @@ def _simulation_from_args(args):
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(attach_negative_lists(argv, ("--initial", "--home")))
     if args.ardupilot_json:
         from sitl import ardupilot_json
         try:

@@ -44,3 +44,19 @@ def test_atomic_write_and_set_aside(tmp_path):
     corrupt = set_aside(path)
     assert not path.exists() and open(corrupt).read() == "two\n"
     assert os.path.basename(corrupt) == "state.json.corrupt"
+
+
+def test_negative_lists_reach_their_option():
+    # "--home -33.87,151.21" (a southern latitude) or "--initial -120,40,90,1": argparse reads a
+    # value starting with "-" as an option unless it is attached; only the listed options, and
+    # only number lists, are attached.
+    from navlib.cli import attach_negative_lists
+    argv = ["--home", "-33.87,151.21", "--initial", "-1.2e2,40,90,1", "--wind-from", "-5",
+            "--other", "-1,2", "--home", "38.87,121.53", "--initial"]
+    assert attach_negative_lists(argv, ("--home", "--initial")) == [
+        "--home=-33.87,151.21", "--initial=-1.2e2,40,90,1", "--wind-from", "-5", "--other",
+        "-1,2", "--home", "38.87,121.53", "--initial"]
+    from sitl.process import build_parser
+    args = build_parser().parse_args(attach_negative_lists(["--home", "-33.87,151.21"],
+                                                           ("--home",)))
+    assert args.home == (-33.87, 151.21)
