@@ -135,21 +135,30 @@ class FuzzyBasis:
         # 1 / (2 z_i^2) of Eq. (10), precomputed for the hot loop.
         self._half_inv_var = tuple(1.0 / (2.0 * z * z) for z in self.widths)
 
-    def _exponents(self, u: float, v: float, p: float, r: float) -> list:
-        """The exponents of the rule firing strengths prod_i mu(zeta_i), Eqs. (8), (10)."""
+    def _squared_distances(self, u: float, v: float, p: float, r: float) -> list:
+        """Minus the exponents of the rule firing strengths prod_i mu(zeta_i), Eqs. (8), (10):
+        sum_i (zeta_i - varpi_i^l)^2 / (2 z_i^2) for each rule l."""
         hu, hv, hp, hr = self._half_inv_var
-        return [
-            -((u - cu) * (u - cu) * hu + (v - cv) * (v - cv) * hv
-              + (p - cp) * (p - cp) * hp + (r - cr) * (r - cr) * hr)
-            for cu, cv, cp, cr in self.centres
-        ]
+        distances = []
+        append = distances.append
+        for cu, cv, cp, cr in self.centres:
+            du = u - cu
+            dv = v - cv
+            dp = p - cp
+            dr = r - cr
+            append(du * du * hu + dv * dv * hv + dp * dp * hp + dr * dr * hr)
+        return distances
 
     def _weights(self, u: float, v: float, p: float, r: float) -> list:
-        """Rule firing strengths prod_i mu(zeta_i) of Eq. (8), scaled by exp(-max exponent)."""
-        exponents = self._exponents(u, v, p, r)
-        top = max(exponents)
+        """Rule firing strengths prod_i mu(zeta_i) of Eq. (8), scaled by exp(-max exponent).
+
+        The shift: exponent - max exponent = nearest - distance (negation is exact), so the
+        weights are exp(nearest - distance), the largest exactly 1.
+        """
+        distances = self._squared_distances(u, v, p, r)
+        nearest = min(distances)
         exp = math.exp
-        return [exp(e - top) for e in exponents]
+        return [exp(nearest - d) for d in distances]
 
     def evaluate(self, u: float, v: float, p: float, r: float) -> tuple:
         """Normalised basis theta(v) of Eq. (9) and its 2-norm.
@@ -178,13 +187,13 @@ class FuzzyBasis:
 
         Parameters and units as in :meth:`evaluate`. Non-finite inputs are the caller's to guard.
         """
-        exponents = self._exponents(u, v, p, r)
-        top = max(exponents)
+        distances = self._squared_distances(u, v, p, r)
+        nearest = min(distances)
         exp = math.exp
         total = 0.0
         squares = 0.0
-        for e in exponents:
-            w = exp(e - top)          # the weights of _weights, summed as they are made
+        for d in distances:
+            w = exp(nearest - d)      # the weights of _weights, summed as they are made
             total += w
             squares += w * w
         return math.sqrt(squares) / total
