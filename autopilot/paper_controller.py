@@ -10,7 +10,7 @@ from autopilot.fuzzy import ENVELOPE_LOWER, ENVELOPE_UPPER, FuzzyBasis, FuzzyBas
 # Eq. (31) as intended (note 4) and psi_rsat of Eq. (35), shared with the guidance.
 from autopilot.guidance import (GuidanceParams, saturate_apparent_wind_angle,
                                 saturated_heading_error)
-from autopilot.types import ControlOutput, GuidanceOutput, NavState
+from autopilot.types import ControlOutput, GuidanceOutput, NavState, SignalNames, Signals
 from navlib.filters import lowpass, lowpass_gain
 
 # Eq. (30) online: reference points of sail_gain_nominal / rudder_gain_nominal, and the least
@@ -27,6 +27,20 @@ _TWO_PI = 2.0 * math.pi
 # _EASE_AHEAD_MAX), so the winch, which moves at its own rate, starts out before the turn.
 _EASE_AHEAD_HEEL = math.radians(5.0)
 _EASE_AHEAD_MAX = math.radians(30.0)
+#: The internal signals of a step (ControlOutput.signals), in the order step() gives them.
+_SIGNALS = SignalNames(
+    "alpha_u", "alpha_r", "beta_u", "beta_r",
+    "beta_u_dot", "beta_r_dot", "q_u", "q_r",
+    "u_e", "r_e", "psi_e", "psi_rsat",
+    "speed_integral",
+    "beta_ws", "theta_norm", "phi_u", "phi_r",
+    "alpha_N", "alpha_M", "u_ds", "u_dr",
+    "u_dr_applied", "lambda_gu", "lambda_gr",
+    "g_u_nominal", "g_r_nominal",
+    "gain_ratio_u", "gain_ratio_r",
+    "sail_attack", "sail_sat",
+    "rudder_sat",
+)
 
 
 class PaperController:
@@ -218,15 +232,21 @@ class PaperController:
         psi_r = guidance.path_angle
         x_e = guidance.along_track_error
         set_speed = guidance.set_speed
-        inputs = (u, v, roll_rate, r, phi, psi, awa_from, nav.apparent_wind_speed, nav.sideslip,
-                  psi_d, psi_d_rate, psi_r, x_e, set_speed, guidance.speed_ref, dt)
-        isfinite = math.isfinite
-        for value in inputs:
-            if not isfinite(value):
-                # Non-finite input: keep the last command and do not touch the filters.
-                last = self._last_output
-                return ControlOutput(last.rudder, last.sheet, last.sail_angle,
-                                     dict(last.signals, nonfinite_input=1.0))
+        apparent_wind_speed = nav.apparent_wind_speed
+        sideslip = nav.sideslip
+        speed_ref = guidance.speed_ref
+        # Non-finite input: keep the last command and do not touch the filters. The sum of the
+        # inputs is finite when every one is (inf and NaN carry through a sum); only a
+        # non-finite sum, or one that overflowed, needs them checked one by one.
+        if not (math.isfinite(u + v + roll_rate + r + phi + psi + awa_from + apparent_wind_speed
+                              + sideslip + psi_d + psi_d_rate + psi_r + x_e + set_speed
+                              + speed_ref + dt)
+                or all(map(math.isfinite, (u, v, roll_rate, r, phi, psi, awa_from,
+                                           apparent_wind_speed, sideslip, psi_d, psi_d_rate,
+                                           psi_r, x_e, set_speed, speed_ref, dt)))):
+            last = self._last_output
+            return ControlOutput(last.rudder, last.sheet, last.sail_angle,
+                                 dict(last.signals, nonfinite_input=1.0))
         if dt <= 0.0:
             dt = 1e-3
         # (31) and (30): model-convention apparent wind alpha_aw (> 0 from port) = -anemometer.
@@ -308,19 +328,19 @@ class PaperController:
         self._adapt_gains(alpha_n, alpha_m, u_e, r_e, sail_high or sail_low, rudder_saturated,
                           guidance.recovery, dt)
 
-        signals = {
-            "alpha_u": alpha_u, "alpha_r": alpha_r, "beta_u": beta_u_next, "beta_r": beta_r_next,
-            "beta_u_dot": beta_u_dot, "beta_r_dot": beta_r_dot, "q_u": q_u, "q_r": q_r,
-            "u_e": u_e, "r_e": r_e, "psi_e": heading_error, "psi_rsat": psi_rsat,
-            "speed_integral": self.speed_integral,
-            "beta_ws": beta_ws, "theta_norm": theta_norm, "phi_u": phi_u, "phi_r": phi_r,
-            "alpha_N": alpha_n, "alpha_M": alpha_m, "u_ds": lift_demand, "u_dr": yaw_demand,
-            "u_dr_applied": ratio * eps1, "lambda_gu": self.lambda_gu, "lambda_gr": self.lambda_gr,
-            "g_u_nominal": self.nominal_gu, "g_r_nominal": self.nominal_gr,
-            "gain_ratio_u": self.gain_ratio_u, "gain_ratio_r": self.gain_ratio_r,
-            "sail_attack": attack, "sail_sat": 1.0 if (sail_high or sail_low) else 0.0,
-            "rudder_sat": 1.0 if rudder_saturated else 0.0,
-        }
+        signals = Signals(_SIGNALS, (
+            alpha_u, alpha_r, beta_u_next, beta_r_next,
+            beta_u_dot, beta_r_dot, q_u, q_r,
+            u_e, r_e, heading_error, psi_rsat,
+            self.speed_integral,
+            beta_ws, theta_norm, phi_u, phi_r,
+            alpha_n, alpha_m, lift_demand, yaw_demand,
+            ratio * eps1, self.lambda_gu, self.lambda_gr,
+            self.nominal_gu, self.nominal_gr,
+            self.gain_ratio_u, self.gain_ratio_r,
+            attack, 1.0 if (sail_high or sail_low) else 0.0,
+            1.0 if rudder_saturated else 0.0,
+        ))
         out = ControlOutput(rudder, sheet, sail_angle, signals)
         self._last_output = out
         return out

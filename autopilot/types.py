@@ -5,6 +5,7 @@ Units are SI, angles in radians. See docs/architecture.md for the conventions.
 from __future__ import annotations
 
 import enum
+from collections.abc import MutableMapping
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -123,6 +124,85 @@ class GuidanceOutput:
     recovery: str = "sailing"    # seamanship state: "sailing" | "irons" | "building"
 
 
+class SignalNames:
+    """The names of a controller's internal signals, in the order its steps give the values.
+
+    Parameters
+    ----------
+    names : str
+        The signal names; every :class:`Signals` made with this layout takes its values in
+        this order.
+    """
+
+    __slots__ = ("names", "index")
+
+    def __init__(self, *names: str) -> None:
+        self.names = names
+        self.index = {name: position for position, name in enumerate(names)}
+        if len(self.index) != len(names):
+            raise ValueError("signal names must be distinct")
+
+
+class Signals(MutableMapping):
+    """One control step's internal signals for logs and telemetry: a mapping name -> value.
+
+    The step hands over its values as a tuple in the order of a shared :class:`SignalNames`
+    (no dictionary built per step: most steps' signals are never read, or only one or two of
+    them); the dictionary is made on the first write or deletion. Reads, iteration, equality
+    and ``repr`` are those of the dictionary ``dict(zip(layout.names, values))``.
+
+    Parameters
+    ----------
+    layout : SignalNames
+        The names of ``values``, in order.
+    values : tuple
+        One value per name.
+    """
+
+    __slots__ = ("_layout", "_values", "_dict")
+
+    def __init__(self, layout: SignalNames, values: tuple) -> None:
+        self._layout = layout
+        self._values = values
+        self._dict = None
+
+    def _as_dict(self) -> dict:
+        if self._dict is None:
+            self._dict = dict(zip(self._layout.names, self._values))
+        return self._dict
+
+    def __getitem__(self, name):
+        if self._dict is not None:
+            return self._dict[name]
+        return self._values[self._layout.index[name]]
+
+    def get(self, name, default=None):
+        if self._dict is not None:
+            return self._dict.get(name, default)
+        position = self._layout.index.get(name)
+        return default if position is None else self._values[position]
+
+    def __contains__(self, name) -> bool:
+        if self._dict is not None:
+            return name in self._dict
+        return name in self._layout.index
+
+    def __setitem__(self, name, value) -> None:
+        self._as_dict()[name] = value
+
+    def __delitem__(self, name) -> None:
+        del self._as_dict()[name]
+
+    def __iter__(self):
+        return iter(self._layout.names if self._dict is None else self._dict)
+
+    def __len__(self) -> int:
+        return len(self._layout.names if self._dict is None else self._dict)
+
+    def __repr__(self) -> str:
+        return repr(self._as_dict())
+
+
 @dataclass
 class ControlOutput:
     """Actuator commands and the controller's internal signals for the log."""
@@ -130,7 +210,8 @@ class ControlOutput:
     rudder: float                # delta_r command, rad, + turns to starboard
     sheet: float                 # maximum sail angle command, rad, in [0, pi/2]
     sail_angle: float            # the controller's intended boom angle delta_s, rad
-    signals: dict = field(default_factory=dict)
+    #: name -> value (a dict, or the Signals of a controller step)
+    signals: MutableMapping = field(default_factory=dict)
 
 
 @stored_at_once

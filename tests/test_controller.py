@@ -20,7 +20,7 @@ from autopilot.controller import (PAPER_PARAMETER_NAMES, LiftFit, PaperControlle
 from autopilot.tunable import tunables
 from autopilot.fuzzy import PAPER_LOWER, PAPER_UPPER, FuzzyBasis
 from autopilot.guidance import CompositeILOS, GuidanceParams
-from autopilot.types import GuidanceOutput, NavState
+from autopilot.types import GuidanceOutput, NavState, SignalNames, Signals
 from sitl.actuators import rudder_servo, sail_servo
 from sitl.boat import load_boat
 from sitl.plant import YachtPlant
@@ -169,6 +169,44 @@ def test_non_finite_input_keeps_the_last_command():
     bad = controller.step(make_nav(surge=float("nan")), make_guidance(), 0.1)
     assert (bad.rudder, bad.sheet) == (good.rudder, good.sheet)
     assert bad.signals["nonfinite_input"] == 1.0
+
+
+def test_only_a_non_finite_input_holds_the_command():
+    """Inputs whose sum overflows are each finite: the step runs (no hold)."""
+    controller = PaperController()
+    controller.step(make_nav(), make_guidance(), 0.1)
+    out = controller.step(make_nav(north=0.0), make_guidance(along_track_error=1e308,
+                                                             set_speed=1e308), 0.1)
+    assert "nonfinite_input" not in out.signals
+    for name in ("surge", "sway", "heel", "heading", "sideslip", "apparent_wind_speed"):
+        for bad_value in (math.inf, -math.inf, math.nan):
+            out = controller.step(make_nav(**{name: bad_value}), make_guidance(), 0.1)
+            assert out.signals["nonfinite_input"] == 1.0, name
+
+
+def test_step_signals_read_as_a_dict():
+    out = PaperController().step(make_nav(), make_guidance(heading_ref=0.2), 0.1)
+    signals = out.signals
+    assert isinstance(signals, Signals)
+    plain = dict(signals)
+    assert list(plain) == list(signals) and len(plain) == len(signals) == 31
+    assert signals == plain and repr(signals) == repr(plain)
+    assert signals.get("theta_norm") == plain["theta_norm"] == signals["theta_norm"]
+    assert signals.get("missing", 7.0) == 7.0 and "missing" not in signals
+    with pytest.raises(KeyError):
+        signals["missing"]
+    signals["helm_reversed"] = 1.0            # as the core marks a reversed helm
+    assert signals["helm_reversed"] == 1.0 and signals["theta_norm"] == plain["theta_norm"]
+    assert dict(signals) == dict(plain, helm_reversed=1.0)
+    del signals["helm_reversed"]
+    assert signals == plain
+
+
+def test_signal_names_are_distinct():
+    with pytest.raises(ValueError):
+        SignalNames("a", "b", "a")
+    layout = SignalNames("a", "b")
+    assert Signals(layout, (1.0, 2.0)) == {"a": 1.0, "b": 2.0}
 
 
 def test_adaptive_parameters_stay_bounded_without_projection_in_a_long_run():
