@@ -117,6 +117,12 @@ def _all_finite(*values: float) -> bool:
     return True
 
 
+# The measurement paths test finiteness on the sum of a sample's values first: it is finite when
+# every value is (inf and NaN carry through a sum), so only a non-finite sum, or one that
+# overflowed, needs the values checked one by one (_all_finite).
+_isfinite = math.isfinite
+
+
 class NavigationEstimator:
     """Estimate the navigation state of the sailboat from its time-stamped measurements.
 
@@ -262,7 +268,8 @@ class NavigationEstimator:
         if not fix_ok:
             self.gps_no_fix_count += 1
             return
-        if (not _all_finite(time_s, lat_deg, lon_deg, sog_mps, cog_rad)
+        if (not (_isfinite(time_s + lat_deg + lon_deg + sog_mps + cog_rad)
+                 or _all_finite(time_s, lat_deg, lon_deg, sog_mps, cog_rad))
                 or sog_mps < 0.0 or abs(lat_deg) > 90.0):
             self.rejected["gps"] += 1
             return
@@ -327,7 +334,8 @@ class NavigationEstimator:
         yaw_rate_rps : float
             Body yaw rate r, rad/s (psi_dot = r cos(phi), X&J eq. 10).
         """
-        if not _all_finite(time_s, roll_rad, heading_rad, roll_rate_rps, yaw_rate_rps):
+        if not (_isfinite(time_s + roll_rad + heading_rad + roll_rate_rps + yaw_rate_rps)
+                or _all_finite(time_s, roll_rad, heading_rad, roll_rate_rps, yaw_rate_rps)):
             self.rejected["ahrs"] += 1
             return
         if self._ahrs_time is not None and time_s < self._ahrs_time:
@@ -357,7 +365,8 @@ class NavigationEstimator:
         The true wind is updated only when the GPS and the AHRS are both fresh at ``time_s``
         (otherwise ``true_wind_skipped`` counts the sample and the last estimate is kept).
         """
-        if (not _all_finite(time_s, apparent_speed_mps, apparent_angle_rad)
+        if (not (_isfinite(time_s + apparent_speed_mps + apparent_angle_rad)
+                 or _all_finite(time_s, apparent_speed_mps, apparent_angle_rad))
                 or apparent_speed_mps < 0.0):
             self.rejected["wind"] += 1
             return
@@ -376,14 +385,13 @@ class NavigationEstimator:
             self.true_wind_skipped += 1
             return
 
-        heel = self._heel_at(time_s)
+        heel, heading = self._attitude_at(time_s)
         max_heel = self._max_heel
         if heel > max_heel:
             heel = max_heel
         elif heel < -max_heel:
             heel = -max_heel
         cos_heel = math.cos(heel)
-        heading = self._heading_at(time_s)
         roll_rate = self._roll_rate
         yaw_rate = self._yaw_rate
 
@@ -440,9 +448,14 @@ class NavigationEstimator:
         return wrap_angle(self._heading
                           + self._yaw_rate * math.cos(self._heel) * self._attitude_step(time_s))
 
-    def _heel_at(self, time_s: float) -> float:
-        # phi_dot = p (X&J eq. 9).
-        return self._heel + self._roll_rate * self._attitude_step(time_s)
+    def _attitude_at(self, time_s: float) -> tuple[float, float]:
+        """(heel, heading) at ``time_s``, propagated with the rates held (heading as
+        _heading_at)."""
+        step = self._attitude_step(time_s)
+        heel = self._heel
+        # phi_dot = p, psi_dot = r cos(phi) (X&J eqs. 9-10).
+        return (heel + self._roll_rate * step,
+                wrap_angle(self._heading + self._yaw_rate * math.cos(heel) * step))
 
     # ------------------------------------------------------------------ output
 
@@ -484,8 +497,7 @@ class NavigationEstimator:
             heel = 0.0
             ahrs_age = math.inf
         else:
-            heading = self._heading_at(time_s)
-            heel = self._heel_at(time_s)
+            heel, heading = self._attitude_at(time_s)
             ahrs_age = time_s - ahrs_time
             if ahrs_age < 0.0:
                 ahrs_age = 0.0

@@ -64,19 +64,22 @@ LOG_COLUMNS = ("t", "frame", "mode", "armed", "north", "east", "heading", "heel"
 
 
 _MEASUREMENTS = (vl.GpsRecord, vl.AttitudeRecord, vl.ApparentWindRecord)
+_ATTITUDE, _WIND, _GPS = vl.AttitudeRecord, vl.ApparentWindRecord, vl.GpsRecord
+_GPS_MIN_FIX_TYPE = vl.GPS_MIN_FIX_TYPE
 
 
 def deliver_record(core: AutopilotCore, rec, time_s=None) -> bool:
     """Hand one vehicle-link measurement record to the core; ``time_s`` overrides its stamp
     (mapped onto the autopilot's clock). Returns False for records that are not measurements."""
     t = rec.time_s if time_s is None else time_s
-    if isinstance(rec, vl.GpsRecord):
-        core.on_gps(t, rec.lat_deg, rec.lon_deg, rec.sog_mps, rec.cog_rad,
-                    rec.fix_type >= vl.GPS_MIN_FIX_TYPE)
-    elif isinstance(rec, vl.AttitudeRecord):
+    # The most frequent first: two attitude samples a control period, one wind, half a GPS fix.
+    if isinstance(rec, _ATTITUDE):
         core.on_ahrs(t, rec.roll_rad, rec.heading_rad, rec.roll_rate_rps, rec.yaw_rate_rps)
-    elif isinstance(rec, vl.ApparentWindRecord):
+    elif isinstance(rec, _WIND):
         core.on_wind(t, rec.speed_mps, rec.angle_rad)
+    elif isinstance(rec, _GPS):
+        core.on_gps(t, rec.lat_deg, rec.lon_deg, rec.sog_mps, rec.cog_rad,
+                    rec.fix_type >= _GPS_MIN_FIX_TYPE)
     else:
         return False
     return True

@@ -369,6 +369,16 @@ def test_non_finite_inputs_rejected_counted_and_not_stored(bad):
                                                   after.heading, after.true_wind_from))
 
 
+def test_finite_inputs_whose_sum_overflows_are_accepted():
+    """The finiteness test on a sample's sum falls back to each value when the sum overflows."""
+    nav = NavigationEstimator(HOME_LAT, HOME_LON)
+    nav.on_ahrs(0.0, 1e308, 1e308, 1e308, 1e308)
+    nav.on_wind(0.0, 1e308, 1e308)
+    nav.on_gps(0.0, HOME_LAT, 1e308, 1e308, 1e308)
+    assert nav.rejected == {"gps": 0, "ahrs": 0, "wind": 0}
+    assert nav.out_of_order == {"gps": 0, "ahrs": 0, "wind": 0}
+
+
 def test_impossible_and_out_of_order_inputs():
     nav = NavigationEstimator(HOME_LAT, HOME_LON)
     nav.on_gps(1.0, HOME_LAT, HOME_LON, -1.0, 0.0)        # negative speed
