@@ -55,6 +55,10 @@ from autopilot.types import (MISSION_COMPLETE, ControlOutput, CoreStatus, Event,
 CONTROLLERS = ("paper", "baseline")
 
 _SAFE_MODES = (Mode.HOLD,)
+# The modes and the event kind step() compares with every period, bound once: an enum member
+# read from its class costs several times a module global in CPython 3.11.
+_MANUAL, _AUTO, _RTL, _GUIDED = Mode.MANUAL, Mode.AUTO, Mode.RTL, Mode.GUIDED
+_WAYPOINT_REACHED = EventKind.WAYPOINT_REACHED
 #: Speed over ground astern beyond which the helm is reversed in an irons recovery, m/s.
 _ASTERN_SPEED = 0.2
 
@@ -417,7 +421,7 @@ class AutopilotCore(PointModes):
             return self._end_segment(seg, nav, dt, t)
         g = self._follow(("auto", seg), list(seg.waypoints), seg.set_speed, nav, dt)
         for ev in g.events:
-            if ev.kind is EventKind.WAYPOINT_REACHED:
+            if ev.kind is _WAYPOINT_REACHED:
                 i = ev.seq
                 seq = seg.seqs[i] if 0 <= i < len(seg.seqs) else None
                 if seq is not None:
@@ -516,7 +520,7 @@ class AutopilotCore(PointModes):
         return self._status
 
     def _step_mode(self, nav, dt, t):
-        if self._mode == Mode.MANUAL:
+        if self._mode == _MANUAL:
             self._set_failsafe(None)
             rn, sn, tm = self._manual
             if t - tm > self.config.manual_timeout_s:
@@ -530,11 +534,11 @@ class AutopilotCore(PointModes):
             self._set_failsafe(self._stale_reason(nav))
             return self._safe("failsafe")
         self._set_failsafe(None)
-        if self._mode == Mode.AUTO:
+        if self._mode == _AUTO:
             return self._auto(nav, dt, t)
-        if self._mode == Mode.RTL:
+        if self._mode == _RTL:
             return self._rtl(nav, dt, t)
-        if self._mode == Mode.GUIDED:
+        if self._mode == _GUIDED:
             return self._guided(nav, dt, t)
         return self._loiter(nav, dt, t)
 
