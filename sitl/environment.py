@@ -29,6 +29,10 @@ from sitl.types import EnvSample
 from sitl.waves import VesselConfig, WaveConfig, WaveModel
 from sitl.wind import WindConfig, WindModel, wrap_angle
 
+# EnvSample(...) through tuple.__new__: the same NamedTuple, without the Python-level __new__
+# that NamedTuple generates (about 2k instructions less per sample).
+_new_tuple = tuple.__new__
+
 # Child streams of SeedSequence(seed), by spawn index. Append new processes at the end only.
 STREAMS = ("gusts", "mean_speed", "direction", "waves", "field")
 
@@ -201,9 +205,10 @@ class Environment:
         speed, toward = self.wind.sample(t, north, east)
         if self._waves_on:
             surge, sway, roll, yaw = self.waves.loads(t, north, east, heading)
-            return EnvSample(speed, toward, self.current_north, self.current_east,
-                             surge, sway, roll, yaw)
-        return EnvSample(speed, toward, self.current_north, self.current_east)
+            return _new_tuple(EnvSample, (speed, toward, self.current_north, self.current_east,
+                                          surge, sway, roll, yaw))
+        return _new_tuple(EnvSample, (speed, toward, self.current_north, self.current_east,
+                                      0.0, 0.0, 0.0, 0.0))
 
     def summary(self) -> dict:
         """Resolved model values (for logs and docs): speeds, spectra, bands, variances."""

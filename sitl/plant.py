@@ -462,6 +462,9 @@ class YachtPlant:
         b = self.params
         sin, cos, atan2, sqrt = math.sin, math.cos, math.atan2, math.sqrt
         xs, ys, zs = b.sail_coe_x, b.sail_coe_y, b.sail_coe_z
+        # ApparentWind(...) through tuple.__new__: the same NamedTuple without its Python-level
+        # __new__ (about 1.5k instructions less per call; it runs every physics step).
+        new_tuple = tuple.__new__
 
         def apparent_wind(state, sheet, env):
             _, _, phi, psi, u, v, p, r = state
@@ -480,7 +483,7 @@ class YachtPlant:
                 delta_s = -sheet
             else:
                 delta_s = alpha_aw
-            return ApparentWind(sqrt(awu * awu + awv * awv), alpha_aw, delta_s)
+            return new_tuple(ApparentWind, (sqrt(awu * awu + awv * awv), alpha_aw, delta_s))
 
         return apparent_wind
 
