@@ -428,8 +428,11 @@ class WaveModel:
         point[0] = t
         point[1] = north * self._cos_beta + east * self._sin_beta
         theta = self._theta
-        np.dot(point, self._phase_rows, theta)       # out arrays given positionally (no
-        np.sin(theta, self._sin_theta)               # keyword parsing)
+        # ndarray.dot is np.dot (the same PyArray_MatrixProduct2 and BLAS call, so the same
+        # bits) without np.dot's __array_function__ dispatch: about 1.5k instructions less per
+        # call. Out arrays are given positionally (no keyword parsing).
+        point.dot(self._phase_rows, theta)
+        np.sin(theta, self._sin_theta)
         np.cos(theta, self._cos_theta)
         relative = (self.toward_rad - heading) % _TWO_PI           # mu in [0, 2 pi)
         position = relative / self._direction_step
@@ -437,7 +440,7 @@ class WaveModel:
         if row > self._last_row:
             row = self._last_row
         weight = position - row
-        np.dot(self._row_pairs[row], self._trig, self._result)
+        self._row_pairs[row].dot(self._trig, self._result)
         x0, y0, k0, n0, x1, y1, k1, n1 = self._result.tolist()
         keep = 1.0 - weight
         return (keep * x0 + weight * x1, keep * y0 + weight * y1,

@@ -391,9 +391,12 @@ class GustSeries:
         """Gust speed at time t, m/s (one numpy call per stage, no allocation)."""
         work = self._work
         self._point[0] = t
-        np.dot(self._point, self._phase_rows, work)   # out given positionally: no keyword
-        np.cos(work, work)                             # parsing in the two numpy calls
-        return float(np.dot(self.amplitudes, work))
+        # ndarray.dot is np.dot (the same PyArray_MatrixProduct2 and BLAS call, so the same
+        # bits) without np.dot's __array_function__ dispatch; out given positionally (no
+        # keyword parsing).
+        self._point.dot(self._phase_rows, work)
+        np.cos(work, work)
+        return float(self.amplitudes.dot(work))
 
     def series(self, times) -> np.ndarray:
         """Gust speed at many times at once (for tests and plots), m/s."""
@@ -450,9 +453,10 @@ class WindField:
         point[0] = north
         point[1] = east
         point[2] = t
-        np.dot(point, self._coefficients, out=self._work)
-        np.cos(self._work, out=self._work)
-        np.dot(self._amplitudes, self._work, out=self._result)
+        work = self._work
+        point.dot(self._coefficients, work)      # as np.dot, without its dispatch (GustSeries)
+        np.cos(work, work)
+        self._amplitudes.dot(work, self._result)
         return float(self._result[0]), float(self._result[1])
 
     def perturbation_grid(self, t: float, north, east):
