@@ -301,6 +301,9 @@ class _Channel(abc.ABC):
         self.enabled = enabled
         self.next_index = 0
         self.next_sample_time = math.inf  # set by start()
+        # min(next_sample_time, release time of the queue's head), s: kept by start(), advance()
+        # and SensorSuite.set_enabled, so that poll() needs one comparison per channel.
+        self.next_event = math.inf
         # FIFO of (release_time, sample_time, ORDER, measurement): released as they are.
         self.queue: deque = deque()
         self._generator = generator
@@ -323,15 +326,22 @@ class _Channel(abc.ABC):
         """Put the first sample on the first grid instant at or after ``t``."""
         self.next_index = math.ceil((t - TIME_TOLERANCE_S) * self.rate_hz)
         self.next_sample_time = self.next_index / self.rate_hz
+        self.next_event = self.next_event_time()
 
     def advance(self, horizon: float, state: Sequence[float], env: EnvSample,
-                plant_outputs: Any, released: list) -> None:
-        """Release queued measurements and take every sample due up to ``horizon``."""
+                plant_outputs: Any, released: list) -> float:
+        """Release queued measurements and take every sample due up to ``horizon``.
+
+        Returns
+        -------
+        float
+            The channel's next event time afterwards (also stored in ``next_event``), s.
+        """
         queue = self.queue
         while queue and queue[0][0] <= horizon:
             released.append(queue.popleft())
-        while self.next_sample_time <= horizon:
-            sample_time = self.next_sample_time
+        sample_time = self.next_sample_time
+        while sample_time <= horizon:
             measurement = self.measure(sample_time, state, env, plant_outputs)
             if self.enabled:
                 release_time = sample_time + self.latency_s
@@ -341,7 +351,11 @@ class _Channel(abc.ABC):
                 else:
                     queue.append(entry)
             self.next_index += 1
-            self.next_sample_time = self.next_index / self.rate_hz
+            sample_time = self.next_sample_time = self.next_index / self.rate_hz
+        # next_event_time(), inlined
+        next_event = queue[0][0] if queue and queue[0][0] < sample_time else sample_time
+        self.next_event = next_event
+        return next_event
 
     def next_event_time(self) -> float:
         """The earliest time at which this channel samples or releases something, s."""
@@ -561,9 +575,6 @@ class SensorSuite:
         """
         if t < self._quiet_until and t >= self._last_time:
             return []
-        return self._poll_due(t, state, env, plant_outputs)
-
-    def _poll_due(self, t: float, state, env, plant_outputs) -> list:
         if not math.isfinite(t):
             raise ValueError(f"poll time must be finite, got {t!r}")
         if t < self._last_time:
@@ -578,17 +589,17 @@ class SensorSuite:
         quiet = math.inf
         for channel in self._channel_list:
             # A channel with nothing due is skipped (its advance would do nothing); the next
-            # event of each (next_event_time, inlined) gives the quiet interval.
-            queue = channel.queue
-            if channel.next_sample_time <= horizon or (queue and queue[0][0] <= horizon):
-                channel.advance(horizon, state, env, plant_outputs, released)
-            next_event = channel.next_sample_time
-            if queue and queue[0][0] < next_event:
-                next_event = queue[0][0]
+            # event of each gives the quiet interval.
+            next_event = channel.next_event
+            if next_event <= horizon:
+                next_event = channel.advance(horizon, state, env, plant_outputs, released)
             if next_event < quiet:
                 quiet = next_event
         self._quiet_until = quiet - TIME_TOLERANCE_S
-        if len(released) > 1:
+        count = len(released)
+        if count == 1:  # the usual case at a 20 Hz AHRS: no sort, no comprehension
+            return [released[0][3]]
+        if count > 1:
             released.sort(key=_release_order)
         return [entry[3] for entry in released]
 
@@ -607,6 +618,7 @@ class SensorSuite:
         channel.enabled = bool(enabled)
         if not channel.enabled:
             channel.queue.clear()
+            channel.next_event = channel.next_event_time()
         if self._started:
             self._quiet_until = min(c.next_event_time()
                                     for c in self._channel_list) - TIME_TOLERANCE_S
