@@ -67,6 +67,9 @@ from sitl.types import EnvSample
 SENSOR_NAMES = ("gps", "ahrs", "anemometer")  # keys of the config dict, order of ties in poll()
 TIME_TOLERANCE_S = 1e-9     # s: a grid instant or release time within 1 ns of t counts as due
 NOISE_BLOCK_SAMPLES = 1024  # samples' worth of standard normals drawn from numpy at once
+_remainder = math.remainder
+_TWO_PI = 2.0 * math.pi
+_MINUS_PI = -math.pi
 SENSOR_STREAM_KEY = 0x53454E53  # spawn_key tag ("SENS") separating the sensors' streams from
 #                                 other consumers of the same integer seed (see _sensor_streams)
 
@@ -449,12 +452,17 @@ class _AhrsChannel(_Channel):
     def measure(self, sample_time, state, env, plant_outputs) -> AhrsMeasurement:
         index = self._take_normals(4)
         normals = self._normals
-        return AhrsMeasurement(
-            sample_time,
-            wrap_to_pi(state[2] + self.roll_noise * normals[index]),
-            wrap_to_pi(state[3] + self.heading_bias + self.heading_noise * normals[index + 1]),
-            state[6] + self.rate_noise * normals[index + 2],
-            state[7] + self.rate_noise * normals[index + 3])
+        # navlib.angles.wrap_pi inlined (the same expressions; this runs every 20 Hz sample).
+        roll = _remainder(state[2] + self.roll_noise * normals[index], _TWO_PI)
+        if roll <= _MINUS_PI:
+            roll = math.pi
+        heading = _remainder(state[3] + self.heading_bias + self.heading_noise
+                             * normals[index + 1], _TWO_PI)
+        if heading <= _MINUS_PI:
+            heading = math.pi
+        return AhrsMeasurement(sample_time, roll, heading,
+                               state[6] + self.rate_noise * normals[index + 2],
+                               state[7] + self.rate_noise * normals[index + 3])
 
 
 class _AnemometerChannel(_Channel):
