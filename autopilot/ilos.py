@@ -40,6 +40,14 @@ _ARC_SIN_FULL = 0.5
 _WEAR_STEP = math.radians(60.0)
 
 
+def turn_arc(lateral_rate: float, along_rate: float) -> float:
+    """1 - cos phi, phi the angle of the over-ground velocity (``lateral_rate``, ``along_rate``,
+    m/s, across and along the path) to the path: a turn of radius R back to parallel with the
+    path goes R times this further across it; 0 with no speed."""
+    speed = math.hypot(lateral_rate, along_rate)
+    return 1.0 - along_rate / speed if speed > 0.0 else 0.0
+
+
 def maneuver_excursion(lateral_rate: float, along_rate: float, lead_time: float,
                        radius: float) -> float:
     """How far the boat goes on across the path after the trigger of a tack or gybe, m (signed:
@@ -63,7 +71,7 @@ def maneuver_excursion(lateral_rate: float, along_rate: float, lead_time: float,
     if speed <= 0.0:
         return 0.0
     sin_phi = abs(lateral_rate) / speed
-    arc = radius * (1.0 - along_rate / speed)
+    arc = radius * turn_arc(lateral_rate, along_rate)
     if sin_phi < _ARC_SIN_FULL:
         arc *= sin_phi / _ARC_SIN_FULL
     return lead_time * lateral_rate + (arc if lateral_rate >= 0.0 else -arc)
@@ -89,7 +97,8 @@ class CompositeILOS(GuidanceBase):
       on crosswind stretches (it is meaningless while zigzagging).
     * upwind: zeta from the Schmitt trigger (24) with d_c1 on the cross-track error plus the
       manoeuvre's excursion (``maneuver_excursion``), at most one flip per
-      ``min_maneuver_interval`` and none below ``tack_min_speed``; psi_d = wrap(psi_tw + pi) - zeta theta (25) without its -beta_s term
+      ``min_maneuver_interval`` and none below ``tack_min_speed``; psi_d = wrap(psi_tw + pi) -
+      zeta theta (25) without its -beta_s term
       (``cone_on_heading``), theta = theta_max except for the board on the leg's side of the wind
       when the leg lies within ``zigzag_min_crossing`` of the cone edge or in the hysteresis band
       beyond it.
@@ -235,9 +244,8 @@ class CompositeILOS(GuidanceBase):
                     self._last_maneuver_time = self._time
                     discontinuity = True
                     side = 1.0 if lateral_rate > 0.0 else -1.0
-                    ground = math.hypot(lateral_rate, along_rate)
-                    arc = 1.0 - along_rate / ground if ground > 0.0 else 0.0
-                    self._lead_watch = (zone, side, side * y_e, side * lateral_rate, arc,
+                    self._lead_watch = (zone, side, side * y_e, side * lateral_rate,
+                                        turn_arc(lateral_rate, along_rate),
                                         side * y_e, self._time)
                     if upwind:
                         self._tacks += 1

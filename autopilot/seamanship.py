@@ -362,9 +362,9 @@ class Seamanship:
         seaway, with no drive for the rudder: sheeted in there, the sail drives the boat ahead
         and the bow falls off (docs/seamanship.md#irons). In a breeze a sail sheeted in inside
         the cone holds the bow up against the rudder, and the eased sheet gets it past the edge:
-        IRONS_LATE_DEG past it. Sheeted in at the edge, at 0.1-0.3 m/s, the sail's weather helm brought
-        the bow back into the cone against the rudder three times (a start head to wind in 9 m/s,
-        sea state 1: 125 s in irons; 48 s sheeted in 10 deg further off).
+        IRONS_LATE_DEG past it. Sheeted in at the edge, at 0.1-0.3 m/s, the sail's weather helm
+        brought the bow back into the cone against the rudder three times (a start head to wind
+        in 9 m/s, sea state 1: 125 s in irons; 48 s sheeted in 10 deg further off).
         """
         return (_BUILD_EARLY if true_wind_speed < self.params.irons_early_sheet_wind
                 else -self.params.irons_build_late)
