@@ -215,6 +215,15 @@ class GuidanceParams:
             "the polar's tack speed (not below IRONS_SHEET_TWS); 0 = at once: 30 s sails 9 % "
             "faster in 14 m/s and a sea state 6 but further out of the corridor "
             "(docs/guidance.md#param-tack-steady-wait)")
+    tack_urgent_dist: float = tunable(
+        8.0, "m", 0.0, 200.0, name="TACK_URG_M",
+        doc="a due zigzag tack whose predicted excursion lies this far beyond the band no longer "
+            "waits for the full tack speed: TACK_URG_RATIO of it will do; 0 = off "
+            "(docs/guidance.md#param-tack-urg-m)")
+    tack_urgent_ratio: float = tunable(
+        0.85, "-", 0.0, 1.0, name="TACK_URG_RATIO",
+        doc="fraction of the tack speed (no hysteresis) an urgent tack (TACK_URG_M) needs, "
+            "never below TACK_MIN_SPD (docs/guidance.md#param-tack-urg-m)")
     tack_timeout: float = tunable(
         30.0, "s", 5.0, 300.0, name="TACK_TIMEOUT",
         doc="a tack whose bow has not crossed the wind onto the new board within this time has "

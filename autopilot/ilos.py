@@ -238,7 +238,8 @@ class CompositeILOS(GuidanceBase):
                     self._tack_due = True       # (TACK_STEADY_WAIT)
                 # A due tack also waits until the boat is fast enough to carry it through.
                 if (candidate != zeta and since_last >= p.min_maneuver_interval
-                        and (not upwind or self._may_tack)
+                        and (not upwind or self._may_tack
+                             or self._urgent_tack(zeta, predicted, corridor, speed))
                         and not self.seamanship.recovering):
                     zeta = candidate
                     self._last_maneuver_time = self._time
@@ -275,6 +276,21 @@ class CompositeILOS(GuidanceBase):
             self._lead_watch = None
         self._rate.update(heading_ref, dt, discontinuity or changed)
         return self._output(heading_ref, zone, tack_side, events, psi_tw)
+
+    def _urgent_tack(self, zeta: int, predicted: float, corridor: float, speed: float) -> bool:
+        """Whether a due zigzag tack the boat is too slow for may start all the same (not in the
+        paper): its predicted excursion lies TACK_URG_M beyond the band and U is at least
+        TACK_URG_RATIO of the tack speed (no hysteresis), never below TACK_MIN_SPD.
+
+        On a board crossing the path at 80 deg in 14 m/s and a sea state 6 the speed comes and
+        goes with the waves; a tack that waited 6 s for it went 60 m out
+        (docs/guidance.md#param-tack-urg-m).
+        """
+        p = self.params
+        if p.tack_urgent_dist <= 0.0 or -zeta * predicted < corridor + p.tack_urgent_dist:
+            return False
+        need = p.tack_urgent_ratio * self._tack_speed
+        return speed >= (need if need > p.tack_min_speed else p.tack_min_speed)
 
     def _learn_radius(self, zone: str, y_e: float) -> None:
         """Learn the trigger's turn radius from the manoeuvre watched (TACK_RAD_LEARN; not in the

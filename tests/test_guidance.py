@@ -600,6 +600,26 @@ def test_due_zigzag_tack_waits_for_the_minimum_speed():
     assert event_names(out.events) == ("gybe",)
 
 
+@pytest.mark.parametrize("beyond, speed_ratio, urgent, tacks", [
+    (8.5, 0.9, 8.0, True),      # far enough out: 0.85 of the tack speed will do
+    (7.5, 0.9, 8.0, False),     # not yet TACK_URG_M beyond the band: waits for the speed
+    (8.5, 0.8, 8.0, False),     # under TACK_URG_RATIO of it: waits
+    (8.5, 0.9, 0.0, False),     # TACK_URG_M = 0: off
+])
+def test_urgent_zigzag_tack_needs_less_speed(beyond, speed_ratio, urgent, tacks):
+    # The printed trigger (no lead, no arc), the polar's tack speed alone (no steady bound).
+    p = GuidanceParams(**PRINTED_TRIGGER, tack_steady_ratio=0.0, tack_urgent_dist=urgent)
+    g = CompositeILOS(p)
+    g.set_path([(0.0, 0.0), (10000.0, 0.0)])
+    g.update(nav(100.0, 20.0, 0.0, wind_from=0.0), 0.1)                    # zeta = +1
+    need = g.seamanship.tack_speed(WIND_SPEED)
+    assert need * p.tack_urgent_ratio > p.tack_min_speed
+    east = -p.tack_distance - beyond
+    out = g.update(nav(150.0, east, 0.0, speed=speed_ratio * need, wind_from=0.0), 20.0)
+    assert (out.tack_side == -1) == tacks
+    assert event_names(out.events) == (("tack",) if tacks else ())
+
+
 def test_maneuver_excursion_is_the_lead_plus_the_arc_of_the_turn():
     # y_e + T dy_e/dt + R (1 - cos phi) toward the side the boat moves to; the arc fades below
     # |sin phi| = 0.5 (a boat heading back along the path has no outward side).
