@@ -19,7 +19,7 @@
   load the wall-clock factors fall; ``inprocess_cpu_rtf`` and ``hil_cpu_rtf`` (simulated time
   per CPU second, both processes together for the latter) are steadier for comparisons.
 - ``profile``: profiles of the in-process and the two-process runs by component, the plain
-  ``plant``, ``control`` and ``hil_rtf`` figures, the link floor and the footprint; rewrites
+  ``plant``, ``control``, ``hil_rtf`` and ``campaign`` figures, the link floor and the footprint; rewrites
   ``docs/performance.md`` (not part of ``all``), with a before/after table given
   ``--baseline JSON`` (the same benchmarks' figures on an earlier tree).
 - ``soak``: ``soak_rss_growth_mb``, the growth of the resident memory of both processes together

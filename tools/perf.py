@@ -444,7 +444,9 @@ COMPARED = (("plant_step_us", "lower"), ("plant_step_python_us", "lower"),
             ("inprocess_cpu_rtf", "higher"), ("inprocess_rtf", "higher"),
             ("hil_cpu_rtf", "higher"), ("hil_rtf", "higher"), ("link_floor_rtf", "higher"),
             ("hil_fraction_of_floor", "higher"), ("footprint_autopilot_rss_mb", "lower"),
-            ("footprint_autopilot_cpu_fraction", "lower"))
+            ("footprint_autopilot_cpu_fraction", "lower"),
+            ("campaign_runs_per_core_minute_1", "higher"),
+            ("campaign_runs_per_core_minute", "higher"))
 
 
 def _comparison_section(baseline, now):
@@ -454,7 +456,7 @@ def _comparison_section(baseline, now):
         return []
     lines = ["## Before and after", "",
              f"Before: {baseline.get('tree', 'the tree before the speed work')}, measured on "
-             "this machine in the same session as the figures above (same commands, other jobs",
+             "this machine with the same commands as the figures above (other jobs",
              "on the cores in both). The CPU-time figures (`*_cpu_rtf`: simulated s per CPU s)",
              "are the ones to compare; the wall-clock ones and the per-step medians move with",
              "the machine's load.", "",
@@ -490,6 +492,7 @@ def profile_all(in_process_s=600.0, processes_s=300.0, path=REPORT, baseline=Non
     figures.update(bench.bench_plant())
     figures.update(bench.bench_control())
     figures.update(bench.bench_hil_rtf())
+    figures.update(bench.bench_campaign())
     results["bench"] = figures
     results["footprint"] = bench.bench_footprint()
     write_report(results, path)
