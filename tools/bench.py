@@ -19,9 +19,9 @@
   load the wall-clock factors fall; ``inprocess_cpu_rtf`` and ``hil_cpu_rtf`` (simulated time
   per CPU second, both processes together for the latter) are steadier for comparisons.
 - ``profile``: profiles of the in-process and the two-process runs by component, the plain
-  ``plant``, ``control``, ``hil_rtf`` and ``campaign`` figures, the link floor and the footprint; rewrites
-  ``docs/performance.md`` (not part of ``all``), with a before/after table given
-  ``--baseline JSON`` (the same benchmarks' figures on an earlier tree).
+  ``plant``, ``control``, ``hil_rtf`` and ``campaign`` figures, the link floor and the
+  footprint; rewrites ``docs/performance.md`` (not part of ``all``), with a before/after table
+  given ``--baseline JSON`` (the same benchmarks' figures on an earlier tree).
 - ``soak``: ``soak_rss_growth_mb``, the growth of the resident memory of both processes together
   over a long lockstep run (default 4 simulated hours, ``--hours``) with gusts and waves on
   repeated legs, from the end of the warm-up to the end, target <= 5 MB; and the loop's timing
