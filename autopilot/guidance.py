@@ -37,6 +37,7 @@ import math
 from dataclasses import dataclass
 
 from autopilot.path import Waypoint, wrap_angle
+from navlib.angles import TWO_PI as _TWO_PI
 from autopilot.tunable import check, from_mapping, parameter_names, to_protocol, tunable
 
 __all__ = [
@@ -50,6 +51,11 @@ __all__ = [
 ZONES = ("crosswind", "upwind", "downwind")
 
 _HALF_PI = 0.5 * math.pi
+_PI = math.pi
+# The guidance's per-step helpers wrap inline: math.remainder(x, 2 pi) is wrap_pi but for -pi,
+# which wrap_pi moves to +pi (so abs(remainder) is abs(wrap_pi) exactly), at a fraction of the
+# cost of the call.
+_remainder = math.remainder
 
 #: Factor on the tack speed that a boat which fell below it must regain before it may tack again: a
 #: hysteresis band about the wave-induced fluctuation of the speed estimate, so the permission does
@@ -387,7 +393,8 @@ def true_wind_toward(true_wind_from: float) -> float:
     float
         psi_tw, rad, (-pi, pi].
     """
-    return wrap_angle(true_wind_from + math.pi)
+    wrapped = _remainder(true_wind_from + _PI, _TWO_PI)     # wrap_angle, inline
+    return _PI if wrapped <= -_PI else wrapped
 
 
 def upwind_heading(psi_tw: float) -> float:
@@ -396,7 +403,8 @@ def upwind_heading(psi_tw: float) -> float:
     Note 1: the printed ``psi_tw - pi sgn(psi_tw)`` collapses onto psi_tw itself for psi_tw = 0
     (sgn(0) = 0), exactly the paper's wind; wrap(psi_tw + pi) is what it means.
     """
-    return wrap_angle(psi_tw + math.pi)
+    wrapped = _remainder(psi_tw + _PI, _TWO_PI)             # wrap_angle, inline
+    return _PI if wrapped <= -_PI else wrapped
 
 
 def saturate_apparent_wind_angle(beta_ws: float, theta_max: float, vartheta_max: float) -> float:
@@ -424,7 +432,9 @@ def saturate_apparent_wind_angle(beta_ws: float, theta_max: float, vartheta_max:
     """
     if not (theta_max > 0.0 and vartheta_max > 0.0 and theta_max + vartheta_max < math.pi):
         raise ValueError("need theta_max > 0, vartheta_max > 0, theta_max + vartheta_max < pi")
-    wrapped = wrap_angle(beta_ws)
+    wrapped = _remainder(beta_ws, _TWO_PI)                   # wrap_angle, inline
+    if wrapped <= -_PI:
+        wrapped = _PI
     side = -1.0 if wrapped < 0.0 else 1.0
     magnitude = abs(wrapped)
     upper = math.pi - vartheta_max
@@ -460,7 +470,9 @@ def saturated_heading_error(psi: float, psi_r: float, ell: float) -> float:
     """
     if not (0.0 < ell <= _HALF_PI):
         raise ValueError(f"ell must be in (0, pi/2], got {ell}")
-    error = wrap_angle(psi - psi_r)
+    error = _remainder(psi - psi_r, _TWO_PI)                 # wrap_angle, inline
+    if error <= -_PI:
+        error = _PI
     limit = _HALF_PI - ell
     if error > limit:
         return limit
@@ -506,19 +518,16 @@ def classify_leg_zone(path_angle: float, psi_tw: float, theta_max: float, varthe
     str
         ``"upwind"``, ``"downwind"`` or ``"crosswind"``.
     """
-    off_upwind = abs(wrap_angle(path_angle - upwind_heading(psi_tw)))
-    off_downwind = abs(wrap_angle(path_angle - psi_tw))
-
-    def inside(angle: float, cone: float, zone: str) -> bool:
-        if previous is None:
-            return angle < cone
-        if previous == zone:
-            return angle < cone + margin
-        return angle < cone - margin
-
-    if inside(off_upwind, theta_max, "upwind"):
+    off_upwind = abs(_remainder(path_angle - upwind_heading(psi_tw), _TWO_PI))
+    off_downwind = abs(_remainder(path_angle - psi_tw, _TWO_PI))
+    if previous is not None:
+        # The held zone's cone widened by the margin, the other narrowed by it.
+        theta_max = theta_max + margin if previous == "upwind" else theta_max - margin
+        vartheta_max = (vartheta_max + margin if previous == "downwind"
+                        else vartheta_max - margin)
+    if off_upwind < theta_max:
         return "upwind"
-    if inside(off_downwind, vartheta_max, "downwind"):
+    if off_downwind < vartheta_max:
         return "downwind"
     return "crosswind"
 
