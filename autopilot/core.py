@@ -499,7 +499,9 @@ class AutopilotCore(PointModes):
         dt = 0.0 if self._last_step_time is None else max(0.0, time_s - self._last_step_time)
         self._last_step_time = time_s
         self._events = []
-        nav = self._wind_fallback_state(self.navigation.state(time_s))
+        nav = self.navigation.state(time_s)
+        if not nav.valid or self._wind_fallback:     # else the fallback has nothing to do
+            nav = self._wind_fallback_state(nav)
         self._last_nav = nav
         if dt <= 0.0:
             dt = 1e-3
@@ -533,7 +535,8 @@ class AutopilotCore(PointModes):
         if not nav.valid:
             self._set_failsafe(self._stale_reason(nav))
             return self._safe("failsafe")
-        self._set_failsafe(None)
+        if self._failsafe_reason is not None:
+            self._set_failsafe(None)
         if self._mode == _AUTO:
             return self._auto(nav, dt, t)
         if self._mode == _RTL:

@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from navlib.angles import TWO_PI as _TWO_PI
 from navlib.angles import wrap_pi as wrap_angle
 from navlib.filters import lowpass_gain
 from navlib.geodesy import tangent_plane_scales, wrap_longitude_deg
@@ -121,6 +122,8 @@ def _all_finite(*values: float) -> bool:
 # every value is (inf and NaN carry through a sum), so only a non-finite sum, or one that
 # overflowed, needs the values checked one by one (_all_finite).
 _isfinite = math.isfinite
+_remainder = math.remainder
+_PI = math.pi
 
 
 class NavigationEstimator:
@@ -450,12 +453,18 @@ class NavigationEstimator:
 
     def _attitude_at(self, time_s: float) -> tuple[float, float]:
         """(heel, heading) at ``time_s``, propagated with the rates held (heading as
-        _heading_at)."""
-        step = self._attitude_step(time_s)
+        _heading_at). Run every control step (state()) and anemometer sample: _attitude_step
+        and wrap_angle inline."""
+        step = time_s - self._ahrs_time
+        horizon = self._attitude_horizon
+        if step > horizon:
+            step = horizon
+        elif step < -horizon:
+            step = -horizon
         heel = self._heel
         # phi_dot = p, psi_dot = r cos(phi) (X&J eqs. 9-10).
-        return (heel + self._roll_rate * step,
-                wrap_angle(self._heading + self._yaw_rate * math.cos(heel) * step))
+        heading = _remainder(self._heading + self._yaw_rate * math.cos(heel) * step, _TWO_PI)
+        return heel + self._roll_rate * step, (_PI if heading <= -_PI else heading)
 
     # ------------------------------------------------------------------ output
 
@@ -529,7 +538,9 @@ class NavigationEstimator:
             wind_north = self._true_wind_north
             wind_east = self._true_wind_east
             true_wind_speed = math.hypot(wind_north, wind_east)
-            true_wind_from = wrap_angle(math.atan2(wind_east, wind_north) + math.pi)
+            true_wind_from = _remainder(math.atan2(wind_east, wind_north) + _PI, _TWO_PI)
+            if true_wind_from <= -_PI:                       # wrap_angle, inline
+                true_wind_from = _PI
             estimate_age = time_s - true_wind_time
             if estimate_age < 0.0:
                 estimate_age = 0.0

@@ -276,12 +276,17 @@ class PathTracker:
         return self.leg_index + 1
 
     def _reached(self, leg: Leg, north: float, east: float, anticipation: float = 0.0) -> bool:
-        if leg.degenerate:
+        # Asked every step: Leg.degenerate, target_radius and Leg.along inline.
+        if leg.length < DEGENERATE_LEG_LENGTH_M:
             return True
-        radius = self.target_radius
+        radius = self.waypoints[self.leg_index + 1].acceptance_radius
+        if radius is None:
+            radius = self._radius_default
         if math.hypot(north - leg.end_north, east - leg.end_east) <= radius:
             return True
-        return leg.along(north, east) >= leg.length - anticipation
+        along = ((north - leg.start_north) * leg.unit_north
+                 + (east - leg.start_east) * leg.unit_east)
+        return along >= leg.length - anticipation
 
     def _switch_legs(self, north: float, east: float, events: list,
                      anticipation: float = 0.0) -> bool:
@@ -291,7 +296,7 @@ class PathTracker:
         along-track distance to go is at most this (turn anticipation, decided by the guidance).
         """
         switched = False
-        while not self.complete and self._reached(self.leg, north, east,
+        while not self.complete and self._reached(self.legs[self.leg_index], north, east,
                                                   anticipation if not switched else 0.0):
             old = self.leg
             x_e_carry = (old.along(north, east) - self.eta * old.scale) if self.initialised else 0.0
@@ -338,8 +343,10 @@ class PathTracker:
         """
         switched = self._switch_legs(north, east, events,
                                      anticipation if self.initialised else 0.0)
-        leg = self.leg
-        along = leg.along(north, east)
+        leg = self.legs[self.leg_index]
+        # Eq. (14), Leg.along and Leg.cross inline (every step).
+        along = ((north - leg.start_north) * leg.unit_north
+                 + (east - leg.start_east) * leg.unit_east)
         if not self.initialised:
             self.eta = along / leg.scale           # x_e(0) = 0
             self.initialised = True
@@ -351,7 +358,8 @@ class PathTracker:
         elif x_e < -self._x_e_max:
             x_e = -self._x_e_max
             self.eta = (along - x_e) / leg.scale
-        y_e = leg.cross(north, east)
+        y_e = (-(north - leg.start_north) * leg.unit_east
+               + (east - leg.start_east) * leg.unit_north)
         # Eq. (21): u_d0 = U cos(psi - psi_r + beta_s) + k_x x_e, u_d = min(u_d0, u_d*)
         u_d0 = speed * math.cos(heading - leg.path_angle + sideslip) + self._k_x * x_e
         u_d = u_d0 if u_d0 <= set_speed else set_speed
