@@ -15,6 +15,7 @@ from autopilot.path import PathTracker, as_waypoint, wrap_angle
 from autopilot.polar import SpeedPolar
 from autopilot.seamanship import Seamanship
 from autopilot.types import GuidanceOutput, NavState
+from navlib.angles import TWO_PI
 from navlib.filters import DirectionLowPass, lowpass
 
 
@@ -248,8 +249,8 @@ class GuidanceBase(ABC):
         ZONE_LEEWAY_DEG, since a leg is only sailable straight if its COURSE is, and the heading
         cannot come closer to the wind than the boards (cone_on_heading)."""
         tws = self._board_tws if self._board_tws is not None else 0.0
-        return (self.seamanship.upwind_board_angle(tws) + self.params.zone_leeway,
-                self.seamanship.downwind_board_angle(tws))
+        upwind, downwind, _ = self.seamanship.board_values(tws)
+        return upwind + self.params.zone_leeway, downwind
 
     def _board_wind_speed(self, nav: NavState, dt: float) -> float:
         """True wind speed for the board angles, low-passed over WIND_ZONE_TAU (a gust must not
@@ -307,8 +308,9 @@ class GuidanceBase(ABC):
                                      *self._zone_cones())
             if zone != "crosswind":
                 return 0.0
-        turn = abs(wrap_angle(following.path_angle - leg.path_angle))
-        turn = max(turn, abs(wrap_angle(following.path_angle - course)))
+        # abs(remainder(x, 2 pi)) is abs(wrap_angle(x)), without the call.
+        turn = abs(math.remainder(following.path_angle - leg.path_angle, TWO_PI))
+        turn = max(turn, abs(math.remainder(following.path_angle - course, TWO_PI)))
         distance = speed / p.turn_rate * math.tan(0.5 * turn)
         return distance if distance < p.turn_anticipation_max else p.turn_anticipation_max
 

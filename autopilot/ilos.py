@@ -10,6 +10,12 @@ from autopilot.guidance_base import GuidanceBase
 from autopilot.path import wrap_angle
 from autopilot.seamanship import HEAD_TO_WIND
 from autopilot.types import GYBE, TACK, GuidanceOutput, NavState
+from navlib.angles import TWO_PI
+
+# Where only the magnitude of a wrapped angle counts: abs(remainder(x, 2 pi)) is
+# abs(wrap_angle(x)) exactly (the two differ only at -pi, which wrap_angle moves to +pi),
+# without the call, which costs more than the wrap.
+_remainder = math.remainder
 
 
 #: The zigzag corridor near a leg's end is never narrower than this fraction of the end
@@ -349,7 +355,7 @@ class CompositeILOS(GuidanceBase):
         unclamped = heading_ref
         heading_ref = self._clamp_crosswind_heading(nav, psi_r, course, beta, psi_tw,
                                                     heading_ref, dt, events)
-        if (p.ilos_anti_windup and abs(wrap_angle(heading_ref - unclamped)) > 1e-9
+        if (p.ilos_anti_windup and abs(_remainder(heading_ref - unclamped, TWO_PI)) > 1e-9
                 and increment * y_int_before >= 0.0):
             # Not in the paper (ILOS_ANTIWINDUP, docs/guidance.md#ilos-anti-windup): while the
             # heading is held off the ILOS law (no-go clamp, or no tack without way on) the
@@ -378,9 +384,9 @@ class CompositeILOS(GuidanceBase):
         for index, (axis, cone) in enumerate(((upwind, p.no_go_angle),
                                               (psi_tw, min(p.dead_run_angle,
                                                            p.run_clamp_angle)))):
-            limit = min(cone, abs(wrap_angle(psi_r - axis)))
+            limit = min(cone, abs(_remainder(psi_r - axis, TWO_PI)))
             clamped = heading_ref if p.cone_on_heading else course
-            if abs(wrap_angle(clamped - axis)) >= limit:
+            if abs(_remainder(clamped - axis, TWO_PI)) >= limit:
                 self._clamp_side[index] = 0
                 continue
             off_course = wrap_angle(course - axis)

@@ -47,7 +47,7 @@ import math
 from autopilot.polar import SpeedPolar
 from autopilot.types import IRONS as IRONS_EVENT
 from autopilot.types import IRONS_RECOVERED, TACK_FAILED
-from navlib.angles import wrap_pi
+from navlib.angles import TWO_PI, wrap_pi
 
 SAILING, IRONS, BUILDING = "sailing", "irons", "building"
 
@@ -127,6 +127,9 @@ class Seamanship:
             return value
         return self._compute_boards(true_wind_speed)
 
+    #: :meth:`_boards` under a public name, for callers that want two of its values at once.
+    board_values = _boards
+
     def _compute_boards(self, true_wind_speed: float) -> tuple:
         """:meth:`_boards`' value, computed and cached."""
         p = self.params
@@ -138,9 +141,9 @@ class Seamanship:
         if not p.vmg_boards:
             up, down = p.no_go_angle, p.dead_run_angle
         else:
-            best = self.polar.best_vmg_angle(true_wind_speed, upwind=True)
+            best = self.polar.best_vmg_angle(true_wind_speed, True)      # upwind
             up = best if best > p.no_go_angle else p.no_go_angle
-            best = math.pi - self.polar.best_vmg_angle(true_wind_speed, upwind=False)
+            best = math.pi - self.polar.best_vmg_angle(true_wind_speed, False)
             down = best if best > p.dead_run_angle else p.dead_run_angle
         value = cache[true_wind_speed] = (up, down, self.polar.speed(true_wind_speed, up))
         return value
@@ -251,7 +254,8 @@ class Seamanship:
         off = wrap_pi(heading - wind_from)          # > 0: bow clockwise of the wind
         in_cone = abs(off) < p.no_go_angle
         slow = speed < self.irons_speed(true_wind_speed)
-        stalled = (abs(wrap_pi(heading_ref - heading)) > _STALL_HEADING_ERROR
+        # abs(remainder(x, 2 pi)) is abs(wrap_pi(x)), without the call.
+        stalled = (abs(math.remainder(heading_ref - heading, TWO_PI)) > _STALL_HEADING_ERROR
                    and abs(yaw_rate) < _STALL_YAW_RATE)
         # The tack being watched: complete once the bow is across the wind on the new side.
         if self._tack is not None:
