@@ -58,6 +58,10 @@ class SpeedPolar:
                            tuple(b - a for a, b in zip(self.angles, self.angles[1:])))
         object.__setattr__(self, "_vmg_upwind", {})
         object.__setattr__(self, "_vmg_downwind", {})
+        object.__setattr__(self, "_vmg_pairs", {})      # rounded wind -> (upwind, downwind)
+        # The grid's ends, for speed()'s inside-the-table test (read every control step).
+        object.__setattr__(self, "_inside", (self.wind_speeds[0], self.wind_speeds[-1],
+                                             self.angles[0], self.angles[-1]))
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> "SpeedPolar":
@@ -99,7 +103,8 @@ class SpeedPolar:
         tws = true_wind_speed if true_wind_speed > 0.0 else 0.0
         ws = self.wind_speeds
         angles = self.angles
-        if ws[0] < tws < ws[-1] and angles[0] < twa < angles[-1]:
+        ws_first, ws_last, angle_first, angle_last = self._inside
+        if ws_first < tws < ws_last and angle_first < twa < angle_last:
             # Inside the table (the usual case): both rows interpolated at the same column, the
             # operations of _row_speed and of the wind interpolation below, in their order.
             i = _bisect_right(ws, tws) - 1
@@ -147,6 +152,16 @@ class SpeedPolar:
                     best, best_vmg = twa, vmg
             cache[key] = best
         return best
+
+    def best_vmg_angles(self, true_wind_speed: float) -> tuple:
+        """(upwind, downwind) :meth:`best_vmg_angle` at once, rad: one rounding of the wind and
+        one cache lookup (the guidance asks for both with every new wind estimate)."""
+        key = round(true_wind_speed / _VMG_WIND_STEP)
+        pair = self._vmg_pairs.get(key)
+        if pair is None:
+            pair = self._vmg_pairs[key] = (self.best_vmg_angle(true_wind_speed, True),
+                                           self.best_vmg_angle(true_wind_speed, False))
+        return pair
 
     def best_vmg(self, true_wind_speed: float, upwind: bool = True) -> tuple:
         """The board of best velocity made good toward (upwind) or away from the wind.

@@ -141,9 +141,9 @@ class Seamanship:
         if not p.vmg_boards:
             up, down = p.no_go_angle, p.dead_run_angle
         else:
-            best = self.polar.best_vmg_angle(true_wind_speed, True)      # upwind
-            up = best if best > p.no_go_angle else p.no_go_angle
-            best = math.pi - self.polar.best_vmg_angle(true_wind_speed, False)
+            best_upwind, best_downwind = self.polar.best_vmg_angles(true_wind_speed)
+            up = best_upwind if best_upwind > p.no_go_angle else p.no_go_angle
+            best = math.pi - best_downwind
             down = best if best > p.dead_run_angle else p.dead_run_angle
         value = cache[true_wind_speed] = (up, down, self.polar.speed(true_wind_speed, up))
         return value
