@@ -82,6 +82,7 @@ class PaperController:
         self._theta_max = shared.no_go_angle
         self._vartheta_max = shared.dead_run_angle
         self._heel_max = shared.heel_max                     # SAIL_HEEL_MAX, both controllers
+        self._cos_heel_limit = math.cos(p.heel_limit)        # the floor of cos(phi) in (32)
         if p.fuzzy_layout == "envelope":
             # The rules spread through the yacht's sailing envelope: the paper's box is 3-5 times
             # wider than anything this yacht does (note 14, docs/controller.md).
@@ -414,7 +415,7 @@ class PaperController:
         # (32): virtual yaw rate, 1/cos(phi) with |phi| <= heel_limit (Remark 5), bounded rate.
         heading_error = math.remainder(psi - psi_d, _TWO_PI)      # psi_e of (28)
         cos_phi = cos(phi)
-        cos_phi_min = cos(p.heel_limit)
+        cos_phi_min = self._cos_heel_limit
         cos_phi_used = cos_phi if cos_phi > cos_phi_min else cos_phi_min
         alpha_r = (-p.k_r * heading_error + psi_d_rate) / cos_phi_used
         if alpha_r > p.yaw_rate_max:
