@@ -113,13 +113,14 @@ class Seamanship:
         self.tack_failed = False        # set for one period when a watched tack failed
 
     # ------------------------------------------------------------------------------------------
-    def _boards(self, true_wind_speed: float) -> tuple:
-        """(upwind board angle, downwind board angle, close-hauled polar speed) in this wind,
+    def _boards(self, true_wind_speed: float) -> list:
+        """[upwind board angle, downwind board angle, close-hauled polar speed] in this wind,
         computed once per wind value, polar and parameter set: guidance and this module ask
         for them several times per control step, with two or three wind estimates (the
         guidance's filtered one, the navigation's), so a few are kept. The cache is keyed on
         the exact wind speed and belongs to one polar and one (frozen) parameter set: it starts
-        afresh when either is replaced."""
+        afresh when either is replaced. The speed is None until :meth:`close_hauled_speed`
+        first asks for it: the guidance's filtered wind needs only the angles."""
         cache = self._boards_cache
         value = cache.get(true_wind_speed)
         if (value is not None and self._boards_polar is self.polar
@@ -130,7 +131,7 @@ class Seamanship:
     #: :meth:`_boards` under a public name, for callers that want two of its values at once.
     board_values = _boards
 
-    def _compute_boards(self, true_wind_speed: float) -> tuple:
+    def _compute_boards(self, true_wind_speed: float) -> list:
         """:meth:`_boards`' value, computed and cached."""
         p = self.params
         cache = self._boards_cache
@@ -145,7 +146,7 @@ class Seamanship:
             up = best_upwind if best_upwind > p.no_go_angle else p.no_go_angle
             best = math.pi - best_downwind
             down = best if best > p.dead_run_angle else p.dead_run_angle
-        value = cache[true_wind_speed] = (up, down, self.polar.speed(true_wind_speed, up))
+        value = cache[true_wind_speed] = [up, down, None]
         return value
 
     def upwind_board_angle(self, true_wind_speed: float) -> float:
@@ -195,17 +196,21 @@ class Seamanship:
 
     def close_hauled_speed(self, true_wind_speed: float) -> float:
         """Polar speed on the upwind boards (:meth:`upwind_board_angle`) in this wind, m/s."""
-        return self._boards(true_wind_speed)[2]
+        value = self._boards(true_wind_speed)
+        speed = value[2]
+        if speed is None:
+            speed = value[2] = self.polar.speed(true_wind_speed, value[0])
+        return speed
 
     def tack_speed(self, true_wind_speed: float) -> float:
         """Speed U a tack needs in this wind, m/s (see the module docstring)."""
         p = self.params
-        need = p.tack_speed_ratio * self._boards(true_wind_speed)[2]      # close-hauled speed
+        need = p.tack_speed_ratio * self.close_hauled_speed(true_wind_speed)
         return need if need > p.tack_min_speed else p.tack_min_speed
 
     def irons_speed(self, true_wind_speed: float) -> float:
         """Speed U under which a boat with its bow in the no-go cone is in irons, m/s."""
-        return self.params.irons_speed_ratio * self._boards(true_wind_speed)[2]   # close-hauled
+        return self.params.irons_speed_ratio * self.close_hauled_speed(true_wind_speed)
 
     def tack_started(self, time_s: float, new_side: int) -> None:
         """A tack onto ``new_side`` (+1: bow ends clockwise of the wind) begins now."""
