@@ -47,7 +47,7 @@ import math
 from autopilot.polar import SpeedPolar
 from autopilot.types import IRONS as IRONS_EVENT
 from autopilot.types import IRONS_RECOVERED, TACK_FAILED
-from navlib.angles import wrap_pi
+from navlib.angles import TWO_PI, wrap_pi
 
 SAILING, IRONS, BUILDING = "sailing", "irons", "building"
 
@@ -113,13 +113,14 @@ class Seamanship:
         self.tack_failed = False        # set for one period when a watched tack failed
 
     # ------------------------------------------------------------------------------------------
-    def _boards(self, true_wind_speed: float) -> tuple:
-        """(upwind board angle, downwind board angle, close-hauled polar speed) in this wind,
+    def _boards(self, true_wind_speed: float) -> list:
+        """[upwind board angle, downwind board angle, close-hauled polar speed] in this wind,
         computed once per wind value, polar and parameter set: guidance and this module ask
         for them several times per control step, with two or three wind estimates (the
         guidance's filtered one, the navigation's), so a few are kept. The cache is keyed on
         the exact wind speed and belongs to one polar and one (frozen) parameter set: it starts
-        afresh when either is replaced."""
+        afresh when either is replaced. The speed is None until :meth:`close_hauled_speed`
+        first asks for it: the guidance's filtered wind needs only the angles."""
         cache = self._boards_cache
         value = cache.get(true_wind_speed)
         if (value is not None and self._boards_polar is self.polar
@@ -127,7 +128,10 @@ class Seamanship:
             return value
         return self._compute_boards(true_wind_speed)
 
-    def _compute_boards(self, true_wind_speed: float) -> tuple:
+    #: :meth:`_boards` under a public name, for callers that want two of its values at once.
+    board_values = _boards
+
+    def _compute_boards(self, true_wind_speed: float) -> list:
         """:meth:`_boards`' value, computed and cached."""
         p = self.params
         cache = self._boards_cache
@@ -138,11 +142,11 @@ class Seamanship:
         if not p.vmg_boards:
             up, down = p.no_go_angle, p.dead_run_angle
         else:
-            best = self.polar.best_vmg_angle(true_wind_speed, upwind=True)
-            up = best if best > p.no_go_angle else p.no_go_angle
-            best = math.pi - self.polar.best_vmg_angle(true_wind_speed, upwind=False)
+            best_upwind, best_downwind = self.polar.best_vmg_angles(true_wind_speed)
+            up = best_upwind if best_upwind > p.no_go_angle else p.no_go_angle
+            best = math.pi - best_downwind
             down = best if best > p.dead_run_angle else p.dead_run_angle
-        value = cache[true_wind_speed] = (up, down, self.polar.speed(true_wind_speed, up))
+        value = cache[true_wind_speed] = [up, down, None]
         return value
 
     def upwind_board_angle(self, true_wind_speed: float) -> float:
@@ -192,17 +196,21 @@ class Seamanship:
 
     def close_hauled_speed(self, true_wind_speed: float) -> float:
         """Polar speed on the upwind boards (:meth:`upwind_board_angle`) in this wind, m/s."""
-        return self._boards(true_wind_speed)[2]
+        value = self._boards(true_wind_speed)
+        speed = value[2]
+        if speed is None:
+            speed = value[2] = self.polar.speed(true_wind_speed, value[0])
+        return speed
 
     def tack_speed(self, true_wind_speed: float) -> float:
         """Speed U a tack needs in this wind, m/s (see the module docstring)."""
         p = self.params
-        need = p.tack_speed_ratio * self._boards(true_wind_speed)[2]      # close-hauled speed
+        need = p.tack_speed_ratio * self.close_hauled_speed(true_wind_speed)
         return need if need > p.tack_min_speed else p.tack_min_speed
 
     def irons_speed(self, true_wind_speed: float) -> float:
         """Speed U under which a boat with its bow in the no-go cone is in irons, m/s."""
-        return self.params.irons_speed_ratio * self._boards(true_wind_speed)[2]   # close-hauled
+        return self.params.irons_speed_ratio * self.close_hauled_speed(true_wind_speed)
 
     def tack_started(self, time_s: float, new_side: int) -> None:
         """A tack onto ``new_side`` (+1: bow ends clockwise of the wind) begins now."""
@@ -251,7 +259,8 @@ class Seamanship:
         off = wrap_pi(heading - wind_from)          # > 0: bow clockwise of the wind
         in_cone = abs(off) < p.no_go_angle
         slow = speed < self.irons_speed(true_wind_speed)
-        stalled = (abs(wrap_pi(heading_ref - heading)) > _STALL_HEADING_ERROR
+        # abs(remainder(x, 2 pi)) is abs(wrap_pi(x)), without the call.
+        stalled = (abs(math.remainder(heading_ref - heading, TWO_PI)) > _STALL_HEADING_ERROR
                    and abs(yaw_rate) < _STALL_YAW_RATE)
         # The tack being watched: complete once the bow is across the wind on the new side.
         if self._tack is not None:
