@@ -33,8 +33,8 @@ FINISH_FLOOR_FRACTION = 0.5
 #: from only if its board crossed the path at 37 deg or more (1 - cos = 0.2: on a shallower board
 #: the arc term is a few metres and the excursion says little about the radius); the radius moves
 #: this fraction of the way to each observation, and stays within these multiples of its start.
-_LEAD_PEAK_DROP = 1.0
-_LEAD_WATCH_MAX = 60.0
+_WATCH_PEAK_DROP = 1.0
+_WATCH_MAX = 60.0
 _ARC_MIN = 0.2
 _RADIUS_WEIGHT = 0.5
 _RADIUS_RANGE = (0.5, 2.0)
@@ -129,7 +129,7 @@ class CompositeILOS(GuidanceBase):
         # path then, the farthest side * y_e since, start time).
         self._radius = {"upwind": self.params.tack_radius,
                         "downwind": self.params.gybe_radius}
-        self._lead_watch = None
+        self._turn_watch = None
         self._wear_wait = 0.0               # s a crosswind tack has been wanted (TACK_WEAR_TIME)
         self._wearing = False               # wearing ship instead of that tack
         self._tacks = 0
@@ -175,7 +175,7 @@ class CompositeILOS(GuidanceBase):
             self._zeta = 0
             self._y_int = 0.0
             self._clamp_side = [0, 0]
-            self._lead_watch = None
+            self._turn_watch = None
         path = self._path
         leg = path.leg
         psi_r = leg.path_angle
@@ -210,8 +210,8 @@ class CompositeILOS(GuidanceBase):
             # through its tacks.
             tws = self._board_tws
             # Footing in a seaway (SAIL_FOOT_MAX) widens the upwind boards, not the zone cones.
-            cone = (self.seamanship.upwind_board_angle(tws) + self.seamanship.foot_angle()
-                    if upwind else self.seamanship.downwind_board_angle(tws))
+            cone = (self.seamanship.zigzag_board_angle(tws) if upwind
+                    else self.seamanship.downwind_board_angle(tws))
             distance = p.tack_distance if upwind else p.gybe_distance
             # Board half angles: the paper's cone; the board on the leg's side of the wind axis
             # (zeta = near) is widened only where the leg lies within zigzag_min_crossing of the
@@ -251,7 +251,7 @@ class CompositeILOS(GuidanceBase):
                     self._last_maneuver_time = self._time
                     discontinuity = True
                     side = 1.0 if lateral_rate > 0.0 else -1.0
-                    self._lead_watch = (zone, side, side * y_e, side * lateral_rate,
+                    self._turn_watch = (zone, side, side * y_e, side * lateral_rate,
                                         turn_arc(lateral_rate, along_rate),
                                         side * y_e, self._time)
                     if upwind:
@@ -279,7 +279,7 @@ class CompositeILOS(GuidanceBase):
             self._last_maneuver_time = self._time
             # Learn the lead only from tacks that came through: the excursion of a failed one
             # is the boat sagging back on its old board, not the overshoot of a turn.
-            self._lead_watch = None
+            self._turn_watch = None
         self._rate.update(heading_ref, dt, discontinuity or changed)
         return self._output(heading_ref, zone, tack_side, events, psi_tw)
 
@@ -307,20 +307,20 @@ class CompositeILOS(GuidanceBase):
         the course's angle to the path at the start, moves the zone's radius half way toward it,
         within [0.5, 2] x its start value (docs/guidance.md#param-tack-radius).
         """
-        watch = self._lead_watch
+        watch = self._turn_watch
         if watch is None:
             return
         w_zone, side, start, rate, arc, peak, since = watch
         now = side * y_e
         if w_zone != zone:
-            self._lead_watch = None
+            self._turn_watch = None
             return
         if now > peak:
-            self._lead_watch = (w_zone, side, start, rate, arc, now, since)
+            self._turn_watch = (w_zone, side, start, rate, arc, now, since)
             return
-        if now > peak - _LEAD_PEAK_DROP and self._time - since < _LEAD_WATCH_MAX:
+        if now > peak - _WATCH_PEAK_DROP and self._time - since < _WATCH_MAX:
             return
-        self._lead_watch = None
+        self._turn_watch = None
         p = self.params
         if not p.maneuver_radius_learn or arc < _ARC_MIN:
             return

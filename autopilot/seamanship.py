@@ -155,6 +155,11 @@ class Seamanship:
         zigzag guidance sails them :meth:`foot_angle` further off."""
         return self._boards(true_wind_speed)[0]
 
+    def zigzag_board_angle(self, true_wind_speed: float) -> float:
+        """Angle off the wind the upwind zigzag boards are sailed at, rad: the board angle
+        (:meth:`upwind_board_angle`) plus the footing in a seaway (:meth:`foot_angle`)."""
+        return self._boards(true_wind_speed)[0] + self.foot_angle()
+
     def foot_angle(self) -> float:
         """How much further off the wind the upwind boards lie in a seaway, rad (SAIL_FOOT_MAX).
 
@@ -177,7 +182,7 @@ class Seamanship:
         if (self.params.foot_max <= 0.0 or last is None or self._tack is not None
                 or self.state != SAILING):
             return
-        board = self.upwind_board_angle(true_wind_speed) + self.foot_angle()
+        board = self.zigzag_board_angle(true_wind_speed)
         if abs(abs(off) - board) > _ON_BOARD or not math.isfinite(speed):
             return
         polar_speed = self.polar.speed(true_wind_speed, abs(off))
@@ -307,7 +312,7 @@ class Seamanship:
             # The side is kept (a seaway swings the bow +-20 deg about the wind; following it
             # flipped the helm every few seconds and the boat sailed astern for minutes), unless
             # the bow has fallen right off on the other side: then build speed there.
-            if abs(off) >= p.no_go_angle - self._build_early(true_wind_speed):
+            if abs(off) >= p.no_go_angle - self._sheet_in_margin(true_wind_speed):
                 self.side = 1 if off > 0.0 else -1
                 self._enter(BUILDING, time_s)
         elif self.state == BUILDING:
@@ -364,7 +369,7 @@ class Seamanship:
         phase = (time_s - self._recovery_since) % (_LIGHT_EASED_S + _LIGHT_HELD_IN_S)
         return 1.0 if phase < _LIGHT_EASED_S else 0.0
 
-    def _build_early(self, true_wind_speed: float) -> float:
+    def _sheet_in_margin(self, true_wind_speed: float) -> float:
         """How far inside the cone's edge the sheet comes back in after irons, rad (< 0: outside).
 
         In light air (IRONS_SHEET_TWS) an eased sheet leaves the bow 30-40 deg off the wind in a
@@ -382,8 +387,8 @@ class Seamanship:
         """How far inside the cone's edge a slow bow sends a speed build back to easing, rad:
         at the edge in a breeze; in light air, where the build starts 15 deg inside it,
         _FALL_OFF_MARGIN further in (else it would ease at once)."""
-        early = self._build_early(true_wind_speed)
-        return early + _FALL_OFF_MARGIN if early > 0.0 else 0.0
+        inside = self._sheet_in_margin(true_wind_speed)
+        return inside + _FALL_OFF_MARGIN if inside > 0.0 else 0.0
 
     def _enter(self, state: str, time_s: float) -> None:
         self.state = state
