@@ -216,10 +216,10 @@ class GuidanceParams:
             "(never below TACK_MIN_SPD); 0 = the polar alone "
             "(docs/guidance.md#param-tack-spd-steady)")
     tack_steady_wait: float = tunable(
-        0.0, "s", 0.0, 600.0, name="TACK_STEADY_WAIT",
+        30.0, "s", 0.0, 600.0, name="TACK_STEADY_WAIT",
         doc="TACK_SPD_STEADY bounds the tack speed only once a due tack has waited this long for "
-            "the polar's tack speed (not below IRONS_SHEET_TWS); 0 = at once: 30 s sails 9 % "
-            "faster in 14 m/s and a sea state 6 but further out of the corridor "
+            "the polar's tack speed (not below IRONS_SHEET_TWS); 0 = at once; the urgent tack "
+            "(TACK_URG_M) bounds the wait's cost in the corridor "
             "(docs/guidance.md#param-tack-steady-wait)")
     tack_urgent_dist: float = tunable(
         8.0, "m", 0.0, 200.0, name="TACK_URG_M",
