@@ -20,5 +20,5 @@ wall_timeout_s: 900
 overrides:
   list:
     - {}
+    - {guidance.TACK_STEADY_WAIT: 0}
     - {guidance.TACK_SPD_STEADY: 1.0}
-    - {guidance.TACK_STEADY_WAIT: 30}
