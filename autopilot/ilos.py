@@ -277,7 +277,7 @@ class CompositeILOS(GuidanceBase):
             # the next tack waits min_maneuver_interval and the tack speed again.
             self._zeta = -self._zeta
             self._last_maneuver_time = self._time
-            # Learn the lead only from tacks that came through: the excursion of a failed one
+            # Learn the radius only from tacks that came through: the excursion of a failed one
             # is the boat sagging back on its old board, not the overshoot of a turn.
             self._turn_watch = None
         self._rate.update(heading_ref, dt, discontinuity or changed)
