@@ -50,7 +50,11 @@ def turn_arc(lateral_rate: float, along_rate: float) -> float:
     """1 - cos phi, phi the angle of the over-ground velocity (``lateral_rate``, ``along_rate``,
     m/s, across and along the path) to the path: a turn of radius R back to parallel with the
     path goes R times this further across it; 0 with no speed."""
-    speed = math.hypot(lateral_rate, along_rate)
+    return _arc_at(along_rate, math.hypot(lateral_rate, along_rate))
+
+
+def _arc_at(along_rate: float, speed: float) -> float:
+    """:func:`turn_arc` given the over-ground speed ``speed`` = hypot(lateral, along), m/s."""
     return 1.0 - along_rate / speed if speed > 0.0 else 0.0
 
 
@@ -77,7 +81,7 @@ def maneuver_excursion(lateral_rate: float, along_rate: float, lead_time: float,
     if speed <= 0.0:
         return 0.0
     sin_phi = abs(lateral_rate) / speed
-    arc = radius * turn_arc(lateral_rate, along_rate)
+    arc = radius * _arc_at(along_rate, speed)       # the speed at hand: one hypot a step
     if sin_phi < _ARC_SIN_FULL:
         arc *= sin_phi / _ARC_SIN_FULL
     return lead_time * lateral_rate + (arc if lateral_rate >= 0.0 else -arc)
