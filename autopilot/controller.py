@@ -254,6 +254,10 @@ class PaperControllerParams:
     awa_filter_tau: float = tunable(
         0.0, "s", 0.0, 30.0, name="FDSC_AWA_TAU",
         doc="low-pass of the apparent wind angle for the sail; 0 = none (the boom follows the vane)")
+    awa_roll_height: float = tunable(
+        11.58, "m", 0.0, 40.0, name="FDSC_AWA_ROLL_H",
+        doc="height above the roll axis at which the vane's apparent wind is taken; roll rate "
+            "times it is taken out of the apparent wind the sail is trimmed for (0 = off)")
     surge_filter_tau: float = tunable(0.5, "s", 0.0, 30.0, name="FDSC_U_TAU",
                                       doc="low-pass of the surge speed in u_e; 0 = none")
     yaw_rate_filter_tau: float = tunable(0.0, "s", 0.0, 10.0, name="FDSC_R_TAU",

@@ -251,7 +251,8 @@ class PaperController:
         if dt <= 0.0:
             dt = 1e-3
         # (31) and (30): model-convention apparent wind alpha_aw (> 0 from port) = -anemometer.
-        u_used, r_used, alpha_aw = self._condition(u, r, awa_from, dt)
+        u_used, r_used, alpha_aw = self._condition(u, r, awa_from, apparent_wind_speed,
+                                                   roll_rate, dt)
         beta_ws = saturate_apparent_wind_angle(alpha_aw, self._theta_max, self._vartheta_max)
         abs_awa = abs(alpha_aw)
         if alpha_aw > 0.0:
@@ -347,17 +348,28 @@ class PaperController:
         return out
 
     # -- the named steps of step() -------------------------------------------------------------
-    def _condition(self, u: float, r: float, awa_from: float, dt: float) -> tuple:
+    def _condition(self, u: float, r: float, awa_from: float, aws: float, roll_rate: float,
+                   dt: float) -> tuple:
         """Measurement conditioning: the filtered surge, yaw rate and apparent wind angle."""
         p = self.params
         cos = math.cos
+        alpha_measured = -awa_from
+        if p.awa_roll_height > 0.0:
+            # The roll's share taken out (not in the paper; docs/controller.md#roll-share): the
+            # model's apparent wind (17)-(20) carries + p z_s in its lateral part, so the sail
+            # sees the wind swing with every roll. A boom that follows that swing sheets in as
+            # the boat rolls to leeward and out as it comes up, which cancels the sail's own roll
+            # damping (the attack angle falling as the rig moves to leeward) and, with a winch
+            # too slow to keep up, pumps the heel. Trimmed for the wind without it, the
+            # attack angle swings about its set value and damps the roll.
+            lateral = aws * math.sin(alpha_measured) + roll_rate * p.awa_roll_height
+            alpha_measured = math.atan2(lateral, aws * cos(alpha_measured))
         # Measurement conditioning (not in the paper). In a seaway the masthead swings with the
         # heel (+-8 deg at sea state 5 on this yacht), which moves the measured apparent wind by
         # several degrees at the wave period, and the surge and yaw rate oscillate with the waves;
         # the sheet winch (10 deg/s) and the rudder should not chase that. First-order low-pass
         # filters, exact for inputs held over the step; the apparent wind angle is filtered as a
         # unit vector so that it passes smoothly through the bow and the stern (tack, gybe).
-        alpha_measured = -awa_from
         if self.awa_cos is None or p.awa_filter_tau <= 0.0:
             self.awa_cos = cos(alpha_measured)
             self.awa_sin = math.sin(alpha_measured)

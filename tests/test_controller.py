@@ -614,3 +614,28 @@ def test_paper_controller_eases_ahead_of_a_bear_away_only_near_the_heel_limit():
     assert sheet(18.0, 60.0) - sheet(18.0, 0.0) == pytest.approx(30.0 * DEG, abs=1e-9)  # at most
     assert sheet(5.0, 20.0) == pytest.approx(sheet(5.0, 0.0), abs=1e-12)
     assert sheet(18.0, -10.0) == pytest.approx(sheet(18.0, 0.0), abs=1e-12)   # luffing up
+
+
+def test_sail_is_trimmed_for_the_apparent_wind_without_the_rolls_share():
+    """The vane's wind carries the rig's roll velocity, p times the height (the model's + p z_s
+    of (18)): the boom is set for the wind without it, so it does not sheet in as the boat rolls
+    to leeward; with FDSC_AWA_ROLL_H 0 it follows the vane."""
+    height = PaperControllerParams().awa_roll_height
+    aws, awa_still = 12.0, -35.0 * DEG          # close-hauled, wind from port (vane convention)
+    alpha_still = -awa_still                    # model convention, > 0 from port
+    for roll_rate in (0.25, -0.25):
+        # The vane's reading with the roll: + p z_s = - p h in the model's lateral component.
+        lateral = aws * math.sin(alpha_still) - roll_rate * height
+        along = aws * math.cos(alpha_still)
+        awa_vane = -math.atan2(lateral, along)
+        aws_vane = math.hypot(lateral, along)
+        nav = dict(apparent_wind_angle=awa_vane, apparent_wind_speed=aws_vane,
+                   roll_rate=roll_rate, true_wind_from=-50.0 * DEG)
+        # fuzzy basis off: the roll rate then enters the step only through the sail's wind
+        for h, expect in ((height, alpha_still), (0.0, -awa_vane)):
+            params = dataclasses.replace(PaperControllerParams(), awa_roll_height=h,
+                                         fuzzy_enabled=False)
+            out = PaperController(params).step(make_nav(**nav), make_guidance(), 0.1)
+            attack = out.signals["sail_attack"]
+            assert out.sheet + attack == pytest.approx(abs(expect), abs=1e-9)
+        assert abs(abs(awa_vane) - abs(awa_still)) > 5.0 * DEG     # the share is not small
