@@ -222,10 +222,10 @@ class GuidanceBase(ABC):
             else:
                 gain = min(1.0, dt / _STEADY_SPEED_TAU)
                 self._steady_speed += gain * (speed - self._steady_speed)
-            # Only once a due tack has waited TACK_STEADY_WAIT (default 0: at once): in a breeze
+            # Only once a due tack has waited TACK_STEADY_WAIT (default 30 s): in a breeze
             # and a big sea the boat reaches the polar's tack speed between the waves, and fewer
             # tacks fail if it waits (9 % less time at 14 m/s), but the board runs on meanwhile
-            # (more corridor misses: docs/guidance.md#param-tack-steady-wait). In light air
+            # (TACK_URG_M caps that: docs/guidance.md#param-tack-steady-wait). In light air
             # (IRONS_SHEET_TWS) always at once: there, in a sea, the boat sails below the polar
             # for good, and waiting only let the boards run out of the corridor.
             self._tack_wait = self._tack_wait + dt if self._tack_due else 0.0
