@@ -15,5 +15,6 @@ overrides:
     - {gains.paper.gamma_u: 0.0, gains.paper.gamma_r: 0.0}
     - {gains.paper.sigma_u: 0.05}
     - {gains.paper.online_gains: false}
+    - {gains.paper.awa_roll_height: 0.0}
     - {gains.paper.k_un: 0.0, gains.paper.k_rn: 0.0}
     - {gains.paper.fuzzy_enabled: false, gains.paper.gamma_u: 0.0, gains.paper.gamma_r: 0.0, gains.paper.k_un: 0.0, gains.paper.k_rn: 0.0}
