@@ -38,6 +38,16 @@ def test_the_robust_damping_term_carries_the_speed_loop(seed):
     assert no_damping > 3.0 * shipped
 
 
+@pytest.mark.parametrize("seed", SEEDS[:2])
+def test_the_sheet_trimmed_without_the_rolls_share_works_less_and_steadies_the_roll(seed):
+    # docs/controller.md#roll-share: MTV of the sheet less than half, MAR lower, MAS as held.
+    shipped = _run("paper", seed)["metrics"]
+    vane = _run("paper", seed, {"gains": {"awa_roll_height": 0.0}})["metrics"]
+    assert shipped["MTV_sail"] < 0.6 * vane["MTV_sail"]
+    assert shipped["MAR"] < vane["MAR"]
+    assert shipped["MAS"] < 0.15 and abs(shipped["MAS"] - vane["MAS"]) < 0.02
+
+
 @pytest.mark.parametrize("controller", ["paper", "baseline"])
 def test_heel_limit_in_14_mps(controller):
     # Beam and close reach in 14 m/s, sea state 6: the mean heel (10 s windows, what the trim
