@@ -31,7 +31,6 @@ from __future__ import annotations
 import math
 import operator
 import struct
-from types import SimpleNamespace
 from typing import Callable
 
 from .dialect import sailboat as mavlink
@@ -254,48 +253,53 @@ def pack(record: VehicleRecord, mav: mavlink.MAVLink,
 # ---------------------------------------------------------------------------------------------
 # Decoding (MAVLink message object -> record), with validation
 # ---------------------------------------------------------------------------------------------
-def _decode_gps(message, config: VehicleLinkConfig) -> GpsRecord:
-    missing = message.ignore_flags & GPS_INPUT_REQUIRED
+# Each message is decoded by a function of its fields' values (``_*_record``): the decoders read
+# a message's fields and call it; :func:`quantise` calls it with the values a receiver unpacks,
+# so both take the same conversion and the same validation.
+def _gps_record(time_usec, ignore_flags, fix_type, lat, lon, vn, ve, horiz_accuracy,
+                satellites_visible) -> GpsRecord:
+    missing = ignore_flags & GPS_INPUT_REQUIRED
     if missing:
         raise InvalidRecordError(f"GPS_INPUT ignores required fields (ignore_flags 0x{missing:x})")
-    vel_north = float(message.vn)
-    vel_east = float(message.ve)
+    vel_north = float(vn)
+    vel_east = float(ve)
     if not (math.isfinite(vel_north) and math.isfinite(vel_east)):
         raise InvalidRecordError(f"GPS_INPUT velocity is not finite: vn={vel_north!r}, ve={vel_east!r}")
     speed = math.hypot(vel_north, vel_east)
     course = wrap_angle(math.atan2(vel_east, vel_north))
-    return GpsRecord(
-        time_s=message.time_usec / 1.0e6,
-        lat_deg=message.lat / 1.0e7,
-        lon_deg=message.lon / 1.0e7,
-        sog_mps=speed,
-        cog_rad=course,
-        vel_north_mps=vel_north,
-        vel_east_mps=vel_east,
-        fix_type=message.fix_type,
-        satellites=message.satellites_visible,
-        eph_m=message.horiz_accuracy,
-    )
+    # time_s, lat_deg, lon_deg, sog_mps, cog_rad, vel_north_mps, vel_east_mps, fix_type,
+    # satellites, eph_m
+    return GpsRecord(time_usec / 1.0e6, lat / 1.0e7, lon / 1.0e7, speed, course, vel_north,
+                     vel_east, fix_type, satellites_visible, horiz_accuracy)
+
+
+def _decode_gps(message, config: VehicleLinkConfig) -> GpsRecord:
+    return _gps_record(message.time_usec, message.ignore_flags, message.fix_type, message.lat,
+                       message.lon, message.vn, message.ve, message.horiz_accuracy,
+                       message.satellites_visible)
+
+
+def _attitude_record(time_boot_ms, roll, yaw, rollspeed, yawspeed) -> AttitudeRecord:
+    yaw = float(yaw)
+    # time_s, roll_rad, heading_rad, roll_rate_rps, yaw_rate_rps
+    return AttitudeRecord(time_boot_ms / 1.0e3, roll,
+                          wrap_angle(yaw) if math.isfinite(yaw) else yaw, rollspeed, yawspeed)
 
 
 def _decode_attitude(message, config: VehicleLinkConfig) -> AttitudeRecord:
-    yaw = float(message.yaw)
-    return AttitudeRecord(
-        time_s=message.time_boot_ms / 1.0e3,
-        roll_rad=message.roll,
-        heading_rad=wrap_angle(yaw) if math.isfinite(yaw) else yaw,
-        roll_rate_rps=message.rollspeed,
-        yaw_rate_rps=message.yawspeed,
-    )
+    return _attitude_record(message.time_boot_ms, message.roll, message.yaw, message.rollspeed,
+                            message.yawspeed)
+
+
+def _wind_record(time_usec, speed, angle) -> ApparentWindRecord:
+    angle = float(angle)
+    # time_s, speed_mps, angle_rad
+    return ApparentWindRecord(time_usec / 1.0e6, speed,
+                              wrap_angle(angle) if math.isfinite(angle) else angle)
 
 
 def _decode_wind(message, config: VehicleLinkConfig) -> ApparentWindRecord:
-    angle = float(message.angle)
-    return ApparentWindRecord(
-        time_s=message.time_usec / 1.0e6,
-        speed_mps=message.speed,
-        angle_rad=wrap_angle(angle) if math.isfinite(angle) else angle,
-    )
+    return _wind_record(message.time_usec, message.speed, message.angle)
 
 
 def _normalised(value: float, low: float, high: float, name: str) -> float:
@@ -305,16 +309,28 @@ def _normalised(value: float, low: float, high: float, name: str) -> float:
     return _clamp(value, low, high)
 
 
+_RUDDER_CONTROL = f"controls[{RUDDER_CHANNEL}] (rudder)"
+_SHEET_CONTROL = f"controls[{SHEET_CHANNEL}] (sheet)"
+
+
+def _command_record(time_usec, rudder_control, sheet_control, flags,
+                    config: VehicleLinkConfig) -> ActuatorCommandRecord:
+    rudder = _normalised(rudder_control, -1.0, 1.0, _RUDDER_CONTROL)
+    sheet = _normalised(sheet_control, 0.0, 1.0, _SHEET_CONTROL)
+    # time_s, frame, rudder_rad, sheet_rad
+    return ActuatorCommandRecord(time_usec / 1.0e6, flags >> FRAME_SHIFT,
+                                 rudder * config.rudder_limit_rad, sheet * config.sheet_max_rad)
+
+
 def _decode_command(message, config: VehicleLinkConfig) -> ActuatorCommandRecord:
     controls = message.controls
-    rudder = _normalised(controls[RUDDER_CHANNEL], -1.0, 1.0, f"controls[{RUDDER_CHANNEL}] (rudder)")
-    sheet = _normalised(controls[SHEET_CHANNEL], 0.0, 1.0, f"controls[{SHEET_CHANNEL}] (sheet)")
-    return ActuatorCommandRecord(
-        time_s=message.time_usec / 1.0e6,
-        frame=message.flags >> FRAME_SHIFT,
-        rudder_rad=rudder * config.rudder_limit_rad,
-        sheet_rad=sheet * config.sheet_max_rad,
-    )
+    return _command_record(message.time_usec, controls[RUDDER_CHANNEL], controls[SHEET_CHANNEL],
+                           message.flags, config)
+
+
+def _feedback_record(time_usec, rudder, sheet, sail_angle) -> ActuatorFeedbackRecord:
+    # time_s, rudder_rad, sheet_rad, sail_angle_rad
+    return ActuatorFeedbackRecord(time_usec / 1.0e6, rudder, sheet, sail_angle)
 
 
 def _decode_feedback(message, config: VehicleLinkConfig) -> ActuatorFeedbackRecord:
@@ -323,16 +339,16 @@ def _decode_feedback(message, config: VehicleLinkConfig) -> ActuatorFeedbackReco
             f"ACTUATOR_OUTPUT_STATUS active 0x{message.active:x} lacks channels 0x{FEEDBACK_ACTIVE_MASK:x}"
         )
     actuator = message.actuator
-    return ActuatorFeedbackRecord(
-        time_s=message.time_usec / 1.0e6,
-        rudder_rad=actuator[RUDDER_CHANNEL],
-        sheet_rad=actuator[SHEET_CHANNEL],
-        sail_angle_rad=actuator[SAIL_ANGLE_CHANNEL],
-    )
+    return _feedback_record(message.time_usec, actuator[RUDDER_CHANNEL], actuator[SHEET_CHANNEL],
+                            actuator[SAIL_ANGLE_CHANNEL])
+
+
+def _frame_end_record(time_usec, frame) -> FrameEndRecord:
+    return FrameEndRecord(frame, time_usec / 1.0e6)
 
 
 def _decode_frame_end(message, config: VehicleLinkConfig) -> FrameEndRecord:
-    return FrameEndRecord(frame=message.frame, time_s=message.time_usec / 1.0e6)
+    return _frame_end_record(message.time_usec, message.frame)
 
 
 _DECODERS: dict[int, Callable[[object, VehicleLinkConfig], VehicleRecord]] = {
@@ -412,69 +428,63 @@ _QUANTISE_PACKER = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
 _QUANTISE_PARSER = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
 
 
-_FLOAT32S = {count: struct.Struct(f"<{count}f") for count in range(1, 5)}
+_FLOAT32_1, _FLOAT32_2, _FLOAT32_3, _FLOAT32_4 = (struct.Struct(f"<{count}f")
+                                                  for count in range(1, 5))
 
 
-def _float32(*values: float) -> tuple[float, ...]:
-    """Floats as ``float`` fields of a MAVLink payload carry them (IEEE single, nearest), all
-    in one pack and unpack."""
-    layout = _FLOAT32S[len(values)]
-    return layout.unpack(layout.pack(*values))
+# Each record through the values the receiving end unpacks from the payload (the encoders'
+# values, float fields rounded to float32: struct "f", as pymavlink packs them), then through
+# the decoder's own function of those fields (``_*_record``).
+def _quantise_gps(record: GpsRecord, config: VehicleLinkConfig) -> GpsRecord:
+    vn, ve, horiz_accuracy = _FLOAT32_3.unpack(_FLOAT32_3.pack(
+        record.vel_north_mps, record.vel_east_mps, record.eph_m))
+    return _gps_record(_ticks(record.time_s, 1.0e6), GPS_INPUT_IGNORED, record.fix_type,
+                       int(round(record.lat_deg * 1.0e7)), int(round(record.lon_deg * 1.0e7)),
+                       vn, ve, horiz_accuracy, record.satellites)
 
 
-# The fields each decoder reads, with the values the receiving end unpacks from the payload:
-# the encoders' values, float fields rounded to float32 (struct "f", as pymavlink packs them).
-def _wire_gps(record: GpsRecord, config: VehicleLinkConfig) -> SimpleNamespace:
-    vn, ve, horiz_accuracy = _float32(record.vel_north_mps, record.vel_east_mps, record.eph_m)
-    return SimpleNamespace(
-        time_usec=_ticks(record.time_s, 1.0e6), ignore_flags=GPS_INPUT_IGNORED,
-        fix_type=record.fix_type, lat=int(round(record.lat_deg * 1.0e7)),
-        lon=int(round(record.lon_deg * 1.0e7)), vn=vn, ve=ve, horiz_accuracy=horiz_accuracy,
-        satellites_visible=record.satellites)
+def _quantise_attitude(record: AttitudeRecord, config: VehicleLinkConfig) -> AttitudeRecord:
+    roll, yaw, rollspeed, yawspeed = _FLOAT32_4.unpack(_FLOAT32_4.pack(
+        record.roll_rad, wrap_angle(record.heading_rad), record.roll_rate_rps,
+        record.yaw_rate_rps))
+    return _attitude_record(_ticks(record.time_s, 1.0e3), roll, yaw, rollspeed, yawspeed)
 
 
-def _wire_attitude(record: AttitudeRecord, config: VehicleLinkConfig) -> SimpleNamespace:
-    roll, yaw, rollspeed, yawspeed = _float32(record.roll_rad, wrap_angle(record.heading_rad),
-                                              record.roll_rate_rps, record.yaw_rate_rps)
-    return SimpleNamespace(time_boot_ms=_ticks(record.time_s, 1.0e3), roll=roll, yaw=yaw,
-                           rollspeed=rollspeed, yawspeed=yawspeed)
+def _quantise_wind(record: ApparentWindRecord, config: VehicleLinkConfig) -> ApparentWindRecord:
+    speed, angle = _FLOAT32_2.unpack(_FLOAT32_2.pack(record.speed_mps,
+                                                     wrap_angle(record.angle_rad)))
+    return _wind_record(_ticks(record.time_s, 1.0e6), speed, angle)
 
 
-def _wire_wind(record: ApparentWindRecord, config: VehicleLinkConfig) -> SimpleNamespace:
-    speed, angle = _float32(record.speed_mps, wrap_angle(record.angle_rad))
-    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), speed=speed, angle=angle)
-
-
-def _wire_command(record: ActuatorCommandRecord, config: VehicleLinkConfig) -> SimpleNamespace:
-    controls = [0.0] * 16
-    controls[RUDDER_CHANNEL], controls[SHEET_CHANNEL] = _float32(
+def _quantise_command(record: ActuatorCommandRecord,
+                      config: VehicleLinkConfig) -> ActuatorCommandRecord:
+    rudder, sheet = _FLOAT32_2.unpack(_FLOAT32_2.pack(
         _clamp(record.rudder_rad / config.rudder_limit_rad, -1.0, 1.0),
-        _clamp(record.sheet_rad / config.sheet_max_rad, 0.0, 1.0))
-    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), controls=controls,
-                           flags=record.frame << FRAME_SHIFT)
+        _clamp(record.sheet_rad / config.sheet_max_rad, 0.0, 1.0)))
+    return _command_record(_ticks(record.time_s, 1.0e6), rudder, sheet,
+                           record.frame << FRAME_SHIFT, config)
 
 
-def _wire_feedback(record: ActuatorFeedbackRecord, config: VehicleLinkConfig) -> SimpleNamespace:
-    actuator = [0.0] * 32
-    (actuator[RUDDER_CHANNEL], actuator[SHEET_CHANNEL],
-     actuator[SAIL_ANGLE_CHANNEL]) = _float32(record.rudder_rad, record.sheet_rad,
-                                              record.sail_angle_rad)
-    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), active=FEEDBACK_ACTIVE_MASK,
-                           actuator=actuator)
+def _quantise_feedback(record: ActuatorFeedbackRecord,
+                       config: VehicleLinkConfig) -> ActuatorFeedbackRecord:
+    rudder, sheet, sail_angle = _FLOAT32_3.unpack(_FLOAT32_3.pack(
+        record.rudder_rad, record.sheet_rad, record.sail_angle_rad))
+    # (ACTUATOR_OUTPUT_STATUS.active is FEEDBACK_ACTIVE_MASK, which its decoder checks.)
+    return _feedback_record(_ticks(record.time_s, 1.0e6), rudder, sheet, sail_angle)
 
 
-def _wire_frame_end(record: FrameEndRecord, config: VehicleLinkConfig) -> SimpleNamespace:
-    return SimpleNamespace(time_usec=_ticks(record.time_s, 1.0e6), frame=record.frame)
+def _quantise_frame_end(record: FrameEndRecord, config: VehicleLinkConfig) -> FrameEndRecord:
+    return _frame_end_record(_ticks(record.time_s, 1.0e6), record.frame)
 
 
-#: record type -> (its wire values, its decoder): the quantisation without packing and parsing.
-_WIRE: dict[type, tuple[Callable, Callable]] = {
-    GpsRecord: (_wire_gps, _decode_gps),
-    AttitudeRecord: (_wire_attitude, _decode_attitude),
-    ApparentWindRecord: (_wire_wind, _decode_wind),
-    ActuatorCommandRecord: (_wire_command, _decode_command),
-    ActuatorFeedbackRecord: (_wire_feedback, _decode_feedback),
-    FrameEndRecord: (_wire_frame_end, _decode_frame_end),
+#: record type -> its quantisation without packing and parsing.
+_QUANTISERS: dict[type, Callable] = {
+    GpsRecord: _quantise_gps,
+    AttitudeRecord: _quantise_attitude,
+    ApparentWindRecord: _quantise_wind,
+    ActuatorCommandRecord: _quantise_command,
+    ActuatorFeedbackRecord: _quantise_feedback,
+    FrameEndRecord: _quantise_frame_end,
 }
 
 
@@ -516,10 +526,10 @@ def quantise(record: VehicleRecord, config: VehicleLinkConfig = DEFAULT_CONFIG) 
         constructor; raised rather than returning a different value).
     """
     try:
-        wire, decoder = _WIRE[type(record)]
+        quantiser = _QUANTISERS[type(record)]
     except KeyError:
         raise TypeError(f"not a vehicle-link record: {type(record).__name__}") from None
-    return decoder(wire(record, config), config)
+    return quantiser(record, config)
 
 
 class VehicleLinkCodec:
