@@ -150,7 +150,8 @@ def run_in_process(scenario, controller=None, seed=None, csv_path=None, progress
             if status.mission_complete:
                 complete_time = t
                 break
-            prog.update(t, f"leg {g.leg_index if g else '-'}")
+            if prog.enabled:
+                prog.update(t, f"leg {g.leg_index if g else '-'}")
         sim.advance()
         step += 1
     wall = time.perf_counter() - wall0
@@ -168,6 +169,7 @@ class TimeSeries:
 
     def __init__(self, csv_path=None):
         self.cols = {k: [] for k in self.KEEP}
+        self._appends = tuple(self.cols[k].append for k in self.KEEP)
         self.max_heel = 0.0
         self.theta_norm_range = (math.inf, -math.inf)   # ||theta|| of Eq. (39), paper controller
         self._fh = None
@@ -183,15 +185,13 @@ class TimeSeries:
         leg = g.leg_index if g is not None else 0
         leg = min(leg, len(waypoints) - 2)
         sig = out.signals
-        kept = {
-            "t": t, "north": s[0], "east": s[1], "heel": s[2], "surge": s[4],
-            "rudder_cmd": out.rudder, "sail_angle_cmd": out.sail_angle,
-            "zone": g.zone if g else "none", "leg": leg,
-        }
-        cols = self.cols
-        for k in self.KEEP:
-            cols[k].append(kept[k])
-        self.max_heel = max(self.max_heel, abs(s[2]))
+        values = (t, s[0], s[1], s[2], s[4], out.rudder, out.sail_angle,
+                  g.zone if g else "none", leg)                       # in the order of KEEP
+        for appended, value in zip(self._appends, values):
+            appended(value)
+        heel = abs(s[2])
+        if heel > self.max_heel:
+            self.max_heel = heel
         norm = sig.get("theta_norm")
         if norm is not None and math.isfinite(norm):
             low, high = self.theta_norm_range
@@ -201,7 +201,8 @@ class TimeSeries:
         # The CSV's other columns, computed only when there is a CSV to write.
         xte_true = float(cross_track_error(s[0], s[1], waypoints[leg], waypoints[leg + 1]))
         row = {
-            **kept, "heading": s[3], "sway": s[5], "roll_rate": s[6], "yaw_rate": s[7],
+            **dict(zip(self.KEEP, values)),
+            "heading": s[3], "sway": s[5], "roll_rate": s[6], "yaw_rate": s[7],
             "rudder": sim.rudder.angle, "sheet_cmd": out.sheet, "sheet": sim.sail.angle,
             "sail_angle": sim.apparent_wind.sail_angle,
             "heading_ref": g.heading_ref if g else math.nan,
