@@ -31,12 +31,9 @@ KNOWN_MISSES = {
     # corridor) it needs 2.0-2.1 times the polar's time on the best boards. (In 4.5 m/s it met
     # the time once the irons recovery sheeted in early in light air: docs/seamanship.md#irons.)
     ("baseline", 9.0, 0.0): {"time leg0"},
-    # 45 deg off the wind in 13.5 m/s and a sea state 6: 2.07 times the polar's time. The second
-    # tack (at 2.9 m/s) stalls 31 deg past the wind with the rudder hard over in the waves, and
-    # the irons recovery costs 41 s. With the turn excursion of the trigger (TACK_RADIUS) the
-    # tacks come 2 s earlier than with the 4 s lead alone (1.79 times, no irons): which tack a
-    # sea state 6 stops changes with a second of timing (docs/guidance.md#param-tack-radius).
-    ("paper", 13.5, 315.0): {"time leg0"},
+    # The paper controller's last known miss (45 deg off the wind in 13.5 m/s and a sea state 6,
+    # 2.07 times the polar's time after a tack stalled past the wind) went with the sheet trimmed
+    # for the wind without the roll's share (docs/controller.md#roll-share).
 }
 
 
