@@ -361,7 +361,8 @@ class PaperController:
             # the boat rolls to leeward and out as it comes up, which cancels the sail's own roll
             # damping (the attack angle falling as the rig moves to leeward) and, with a winch
             # too slow to keep up, pumps the heel. Trimmed for the wind without it, the
-            # attack angle swings about its set value and damps the roll.
+            # attack angle swings about its set value and damps the roll. (beta_ws of (31)
+            # takes this angle too; the speed of (30) stays the vane's.)
             lateral = aws * math.sin(alpha_measured) + roll_rate * p.awa_roll_height
             alpha_measured = math.atan2(lateral, aws * cos(alpha_measured))
         # Measurement conditioning (not in the paper). In a seaway the masthead swings with the
