@@ -9,6 +9,10 @@ like the paper's Figs. 6-9 and 12-16:
 - ``heel.png``: heel phi (Figs. 8, 14);
 - ``inputs.png``: commanded and actual rudder and sail angles (Figs. 7, 13);
 - ``adaptive.png``: the adaptive parameters lambda_gu, lambda_gr (Figs. 9, 16).
+
+``--compare OTHER.json`` adds ``compare.png``: the sheet command, the heel, the surge speed and the
+rudder command of both runs on one time axis (``--window T0 T1`` s to zoom in), e.g. one scenario
+sailed with two parameter sets.
 """
 from __future__ import annotations
 
@@ -147,14 +151,57 @@ def make_figures(json_path, out_dir=None, scenario_path=None):
     return files
 
 
+def compare_figure(json_path, other_path, out_dir=None, window=None):
+    """Write ``compare.png``: sheet command, heel, surge and rudder command of two runs, over
+    ``window`` (t0, t1) s or the whole of both; return its path."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = [(os.path.splitext(os.path.basename(path))[0],) + load_run(path)
+            for path in (json_path, other_path)]
+    out_dir = out_dir or os.path.splitext(os.path.abspath(json_path))[0] + "_figures"
+    os.makedirs(out_dir, exist_ok=True)
+    panels = (("sheet_cmd", "sheet command (deg)", True), ("heel", "heel (deg)", True),
+              ("surge", "surge u (m/s)", False), ("rudder_cmd", "rudder command (deg)", True))
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 8), sharex=True)
+    for (label, summary, c), style in zip(runs, ("b-", "r-")):
+        t = c["t"]
+        keep = np.ones(len(t), bool) if window is None else (t >= window[0]) & (t <= window[1])
+        for ax, (column, ylabel, degrees) in zip(axes, panels):
+            values = c[column][keep]
+            ax.plot(t[keep], np.degrees(values) if degrees else values, style, lw=0.9,
+                    label=label)
+            ax.set_ylabel(ylabel)
+            ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[0].set_title(f"{runs[0][1]['scenario']}: {runs[0][0]} (blue) and {runs[1][0]} (red)")
+    axes[-1].set_xlabel("t (s)")
+    fig.tight_layout()
+    path = os.path.join(out_dir, "compare.png")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m tools.plot", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run", help="run summary JSON written by `python -m tools.run ... --json`")
     ap.add_argument("--out", default=None, help="output folder (default: <run>_figures)")
+    ap.add_argument("--compare", metavar="OTHER", default=None,
+                    help="a second run JSON: also write compare.png (sheet, heel, speed, rudder)")
+    ap.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"), default=None,
+                    help="time window of compare.png, s (default: the whole runs)")
     args = ap.parse_args(argv)
+    if args.window is not None and not args.window[0] < args.window[1]:
+        ap.error(f"--window needs T0 < T1, got {args.window[0]:g} {args.window[1]:g}")
+    if args.window is not None and args.compare is None:
+        ap.error("--window applies to --compare's figure: give --compare OTHER.json too")
     try:
         files = make_figures(args.run, args.out)
+        if args.compare is not None:
+            files.append(compare_figure(args.run, args.compare, args.out, args.window))
     except (OSError, KeyError, ValueError) as exc:
         ap.exit(2, f"error: cannot plot {args.run}: {exc}\n")
     for f in files:
