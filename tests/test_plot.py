@@ -16,8 +16,10 @@ def two_runs(tmp_path_factory):
     paths = []
     for seed in (1, 2):
         path = str(folder / f"seed{seed}.json")
+        # 40 s do not finish the mission (exit 1); the summary and the series are written.
         assert run_tool.main([CROSSWIND, "--in-process", "--max-time", "40", "--seed", str(seed),
                               "--json", path, "--quiet"]) in (0, 1)
+        assert os.path.exists(path) and os.path.exists(path[:-5] + ".csv")
         paths.append(path)
     return folder, paths
 

@@ -50,15 +50,26 @@ def _wrap_deg(a):
     return (np.degrees(a) + 180.0) % 360.0 - 180.0
 
 
-def make_figures(json_path, out_dir=None, scenario_path=None):
-    """Write the PNG figures of a run; return the list of files written."""
+def _pyplot():
+    """matplotlib's pyplot on the file-only backend (imported only when figures are drawn)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    return plt
 
-    summary, c = load_run(json_path)
+
+def _figure_dir(json_path, out_dir):
+    """The output folder (default: <run>_figures next to the run), created."""
     out_dir = out_dir or os.path.splitext(os.path.abspath(json_path))[0] + "_figures"
     os.makedirs(out_dir, exist_ok=True)
+    return out_dir
+
+
+def make_figures(json_path, out_dir=None, scenario_path=None):
+    """Write the PNG figures of a run; return the list of files written."""
+    plt = _pyplot()
+    summary, c = load_run(json_path)
+    out_dir = _figure_dir(json_path, out_dir)
     t = c["t"]
     title = f"{summary['scenario']} - {summary['controller']} controller"
     files = []
@@ -154,14 +165,10 @@ def make_figures(json_path, out_dir=None, scenario_path=None):
 def compare_figure(json_path, other_path, out_dir=None, window=None):
     """Write ``compare.png``: sheet command, heel, surge and rudder command of two runs, over
     ``window`` (t0, t1) s or the whole of both; return its path."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     runs = [(os.path.splitext(os.path.basename(path))[0],) + load_run(path)
             for path in (json_path, other_path)]
-    out_dir = out_dir or os.path.splitext(os.path.abspath(json_path))[0] + "_figures"
-    os.makedirs(out_dir, exist_ok=True)
+    out_dir = _figure_dir(json_path, out_dir)
     panels = (("sheet_cmd", "sheet command (deg)", True), ("heel", "heel (deg)", True),
               ("surge", "surge u (m/s)", False), ("rudder_cmd", "rudder command (deg)", True))
     fig, axes = plt.subplots(len(panels), 1, figsize=(9, 8), sharex=True)
