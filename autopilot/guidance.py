@@ -182,8 +182,8 @@ class GuidanceParams:
     ilos_no_go_clamp: bool = tunable(
         True, "bool", name="ILOS_NOGO_CLAMP",
         doc="on crosswind legs, keep the ILOS heading out of the no-go and dead-run cones (never "
-            "closer to the wind or the dead run than theta_max, vartheta_max, or the leg) "
-            "(docs/guidance.md#param-ilos-nogo-clamp)")
+            "closer to the wind than the upwind boards' angle, nor to the dead run than "
+            "ILOS_RUN_DEG, or than the leg) (docs/guidance.md#param-ilos-nogo-clamp)")
     run_clamp_angle: float = tunable(
         15.0, "deg", 0.0, 85.0, name="ILOS_RUN_DEG",
         doc="on crosswind legs, the closest the ILOS heading comes to the dead run (with "

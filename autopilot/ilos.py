@@ -401,7 +401,13 @@ class CompositeILOS(GuidanceBase):
         # zigzag's VMG, not what the boat can sail, and at its edge a broad reach could not
         # correct a cross-track error toward the run (10 m off in 14 m/s, wind 30 deg off the run).
         upwind = upwind_heading(psi_tw)
-        for index, (axis, cone) in enumerate(((upwind, p.no_go_angle),
+        # The upwind edge is the zigzag boards' angle (theta_max, or the polar's best VMG angle
+        # where wider, plus the footing in a seaway): a leg whose line lies upwind of the boat
+        # is joined on the board a beat would sail, not pinched at theta_max (4 m/s, sea state
+        # 3: 1 m/s at 45 deg; docs/seamanship.md#boards-at-the-polars-best-vmg-angle).
+        no_go = (p.no_go_angle if self._board_tws is None
+                 else self.seamanship.zigzag_board_angle(self._board_tws))
+        for index, (axis, cone) in enumerate(((upwind, no_go),
                                               (psi_tw, min(p.dead_run_angle,
                                                            p.run_clamp_angle)))):
             limit = min(cone, abs(_remainder(psi_r - axis, TWO_PI)))

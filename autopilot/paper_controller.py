@@ -320,12 +320,16 @@ class PaperController:
         attack, sheet, sail_angle, sail_high, sail_low = self._sail_command(
             lift_demand, abs_awa, side, phi, guidance.sail_ease, dt, bear_away)
         rudder, ratio, eps1, rudder_saturated = self._rudder_command(yaw_demand)
-        if rudder_saturated and guidance.recovery == "irons":
+        if rudder_saturated and (guidance.recovery == "irons" or (
+                guidance.recovery == "sailing" and 0.0 < guidance.sail_ease < 1.0)):
             # Irons recovery (docs/seamanship.md#irons): the full servo range, not (41)'s bound at
             # the rudder's maximum lift. Going astern at 0.2-0.3 m/s the flow meets the rudder
             # from behind, where (41)'s lift curve does not hold; from rest head to wind in
             # 4 m/s and a sea state 3 the bow got out of the cone in 1 of 8 winds within 1500 s
             # at 26.5 deg, in 6 of 8 at 35 deg.
+            # Bearing away slowly (docs/seamanship.md#bearing-away-slowly): (41)'s bound is for
+            # water along the hull; at 1 m/s a 3.5 deg/s turn swings the stern (x_r = -8.2 m)
+            # sideways at 0.5 m/s, which takes about 30 deg off the rudder's angle of attack.
             rudder = p.rudder_max if rudder > 0.0 else -p.rudder_max
         self._adapt_gains(alpha_n, alpha_m, u_e, r_e, sail_high or sail_low, rudder_saturated,
                           guidance.recovery, dt)

@@ -639,3 +639,27 @@ def test_sail_is_trimmed_for_the_apparent_wind_without_the_rolls_share():
             attack = out.signals["sail_attack"]
             assert out.sheet + attack == pytest.approx(abs(expect), abs=1e-9)
         assert abs(abs(awa_vane) - abs(awa_still)) > 5.0 * DEG     # the share is not small
+
+
+def test_rudder_uses_the_servos_full_range_only_while_bearing_away_slowly_or_in_irons():
+    """(41)'s bound (26.5 deg, the rudder's maximum lift for water along the hull) holds when
+    sailing and building speed; bearing away slowly (the seamanship's partial sheet ease, outside
+    a recovery) or in irons, a saturated yaw demand gets the servo's full range: at 1 m/s the
+    stern's own swing (r |x_r|) takes 20-30 deg off the rudder's angle of attack
+    (docs/seamanship.md#bearing-away-slowly)."""
+    params = PaperControllerParams()
+    bound = math.pi / (2.0 * params.lift.rudder_eps2)
+    assert bound < params.rudder_max
+    nav = make_nav(surge=1.0, sway=0.0, sog=1.0, heading=0.0, apparent_wind_angle=-10.0 * DEG,
+                   apparent_wind_speed=9.0, true_wind_from=0.0)
+    for ease, recovery, expect in ((0.0, "sailing", bound), (0.5, "sailing", params.rudder_max),
+                                   (0.5, "building", bound),
+                                   (1.0, "irons", params.rudder_max), (0.0, "building", bound)):
+        guidance = make_guidance(heading_ref=80.0 * DEG, sail_ease=ease, recovery=recovery)
+        out = PaperController().step(nav, guidance, 0.1)
+        assert out.rudder == pytest.approx(expect, abs=1e-9), (ease, recovery)
+        mirrored = PaperController().step(
+            make_nav(surge=1.0, sway=0.0, sog=1.0, heading=0.0, apparent_wind_angle=10.0 * DEG,
+                     apparent_wind_speed=9.0, true_wind_from=0.0),
+            make_guidance(heading_ref=-80.0 * DEG, sail_ease=ease, recovery=recovery), 0.1)
+        assert mirrored.rudder == pytest.approx(-expect, abs=1e-9), (ease, recovery)

@@ -410,6 +410,21 @@ def test_ilos_no_go_clamp():
         assert out.heading_ref == pytest.approx(expected, abs=1e-9)
 
 
+def test_ilos_no_go_clamp_in_light_air_is_the_upwind_boards_angle():
+    # As above in 4 m/s: the clamp holds the heading at the zigzag boards' angle (the polar's
+    # best VMG angle, wider than theta_max in light air), not at theta_max; with
+    # SAIL_VMG_BOARDS off, at theta_max.
+    for vmg, wider in ((True, True), (False, False)):
+        g = CompositeILOS(GuidanceParams(vmg_boards=vmg))
+        g.set_path([(0.0, 0.0), (0.0, 1000.0)])
+        out = g.update(nav(60.0, 100.0, 90 * DEG, speed=1.5, wind_from=math.pi, wind_speed=4.0),
+                       0.1)
+        board = g.seamanship.zigzag_board_angle(4.0)
+        assert out.zone == "crosswind"
+        assert (board > 50 * DEG) == wider and (board == 45 * DEG) == (not wider)
+        assert out.heading_ref == pytest.approx(math.pi - board, abs=1e-9)
+
+
 @pytest.mark.parametrize("kind", ["upwind", "downwind"])
 def test_zigzag_cones_bound_the_heading_not_the_course(kind):
     # SAIL_CONE_HDG (default): (25)/(27) without -beta_s, the heading sits at the cone; the
@@ -556,7 +571,8 @@ def test_crosswind_tack_without_the_speed_wears_ship():
     # heading for TACK_WEAR_TIME (40 s), then wears ship,
     # bearing away 60 deg ahead of its bow (one gybe event) and carrying the turn through even
     # once it is fast enough to tack; once the short turn to the ILOS heading no longer crosses
-    # the wind (bow past the dead run), the ILOS heading (on the clamp, wind + 45 deg) returns.
+    # the wind (bow past the dead run), the ILOS heading (on the clamp at the upwind boards'
+    # angle, 45 deg and the footing the slow board earned) returns.
     p = GuidanceParams(tack_steady_ratio=0.0)
     leg = math.atan2(900.0, 1800.0)
     wind_from = leg - math.pi / 2
@@ -574,7 +590,9 @@ def test_crosswind_tack_without_the_speed_wears_ship():
     assert event_names(out.events) == ()
     assert out.heading_ref == pytest.approx(wrap_angle(wind_from - (96.57 + 60.0) * DEG), abs=1e-3)
     out = g.update(nav(-100.0, 50.0, 150 * DEG, speed=3.0, wind_from=wind_from), 1.0)
-    assert out.heading_ref == pytest.approx(wind_from + 45 * DEG, abs=1e-9)
+    board = g.seamanship.zigzag_board_angle(WIND_SPEED)   # 45 deg + the footing of the slow board
+    assert 45 * DEG < board < 55 * DEG
+    assert out.heading_ref == pytest.approx(wind_from + board, abs=1e-9)
     # TACK_WEAR_TIME = 0: it waits for the speed however long.
     g = CompositeILOS(GuidanceParams(tack_steady_ratio=0.0, wear_wait=0.0))
     g.set_path([(0.0, 0.0), (1800.0, 900.0)])

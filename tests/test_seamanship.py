@@ -257,3 +257,17 @@ def test_closed_loop_out_of_irons_from_head_to_wind_at_rest(controller):
     assert "irons" in names and "irons_recovered" in names
     assert names.index("irons") < names.index("irons_recovered")
     assert summary["mission_complete"], names
+
+
+@pytest.mark.parametrize("wind, sea_state", [(4.0, 3), (6.5, 5)])
+def test_bearing_away_from_head_to_wind_at_1_mps_is_faster_with_the_servos_full_rudder(wind,
+                                                                                       sea_state):
+    """Open loop (tools.irons_trials): from head to wind with 1 m/s ahead and the sheet at 30 deg,
+    the rudder hard over at 35 deg gets the bow 60 deg off the wind in at most 0.6 of the time it
+    takes at (41)'s 26.5 deg, seeds 1-3 (docs/seamanship.md#bearing-away-slowly)."""
+    from tools.irons_trials import trial
+    times = {rudder: [trial(wind, sea_state, seed, 0.5, 30.0, 400.0, surge=1.0,
+                            rudder_ahead_deg=rudder) for seed in (1, 2, 3)]
+             for rudder in (26.5, 35.0)}
+    assert all(t is not None for ts in times.values() for t in ts), times
+    assert sum(times[35.0]) <= 0.6 * sum(times[26.5]), times
