@@ -323,23 +323,25 @@ class GuidanceBase(ABC):
     def _output(self, heading_ref: float, zone: str, tack_side: int, events: list,
                 psi_tw: float) -> GuidanceOutput:
         path = self._path
+        # By position, in the fields' order (the name as a comment where the value's differs):
+        # a call with 18 keywords costs as much again as building the record (CPython 3.11).
         return GuidanceOutput(
-            heading_ref=heading_ref,
-            heading_ref_rate=self._rate.rate,
-            zone=zone,
-            cross_track_error=path.cross_track_error,
-            along_track_error=path.along_track_error,
-            path_angle=path.leg.path_angle,
-            speed_ref=path.speed_ref,
-            set_speed=self._set_speed,
-            leg_index=path.leg_index,
-            target_index=path.target_index,
-            distance_to_target=path.distance_to_target,
-            bearing_to_target=path.bearing_to_target,
-            tack_side=tack_side,
-            true_wind_toward=psi_tw,
-            events=tuple(events),
-            mission_complete=path.complete,
-            sail_ease=self._sail_ease,
-            recovery=self.seamanship.state,
+            heading_ref,
+            self._rate.rate,                    # heading_ref_rate
+            zone,
+            path.cross_track_error,
+            path.along_track_error,
+            path.leg.path_angle,
+            path.speed_ref,
+            self._set_speed,
+            path.leg_index,
+            path.target_index,
+            path.distance_to_target,
+            path.bearing_to_target,
+            tack_side,
+            psi_tw,                             # true_wind_toward
+            tuple(events),
+            path.complete,                      # mission_complete
+            self._sail_ease,
+            self.seamanship.state,              # recovery
         )

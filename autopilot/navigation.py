@@ -549,25 +549,21 @@ class NavigationEstimator:
         valid = (gps_age <= self._gps_timeout and ahrs_age <= self._ahrs_timeout
                  and wind_age <= self._wind_timeout and true_wind_time is not None)
 
+        # By position, in the fields' order (the names as comments where the value's differs):
+        # a call with 20 keywords costs as much again as building the record (CPython 3.11).
         return NavState(
-            time_s=time_s,
-            north=north,
-            east=east,
-            heading=heading,
-            heel=heel,
-            roll_rate=self._roll_rate,
-            yaw_rate=self._yaw_rate,
-            surge=surge,
-            sway=sway,
-            sog=self._sog,
-            cog=self._cog,
-            sideslip=sideslip,
-            apparent_wind_speed=self._apparent_speed,
-            apparent_wind_angle=self._apparent_angle,
-            true_wind_speed=true_wind_speed,
-            true_wind_from=true_wind_from,
-            gps_age_s=gps_age,
-            ahrs_age_s=ahrs_age,
-            wind_age_s=wind_age,
-            valid=valid,
+            time_s, north, east, heading, heel,
+            self._roll_rate,            # roll_rate
+            self._yaw_rate,             # yaw_rate
+            surge, sway,
+            self._sog,                  # sog
+            self._cog,                  # cog
+            sideslip,
+            self._apparent_speed,       # apparent_wind_speed
+            self._apparent_angle,       # apparent_wind_angle
+            true_wind_speed, true_wind_from,
+            gps_age,                    # gps_age_s
+            ahrs_age,                   # ahrs_age_s
+            wind_age,                   # wind_age_s
+            valid,
         )
