@@ -496,7 +496,13 @@ class AutopilotCore(PointModes):
     def step(self, time_s: float) -> CoreStatus:
         """Run one control period at time ``time_s`` (s); the record holds the actuator commands
         (``output``), the state after the step and its typed events."""
-        dt = 0.0 if self._last_step_time is None else max(0.0, time_s - self._last_step_time)
+        # max(0, elapsed) as a comparison: with two arguments the builtins min and max cost ten
+        # times as much (CPython 3.11); the hot path compares in their order throughout.
+        if self._last_step_time is None:
+            dt = 0.0
+        else:
+            elapsed = time_s - self._last_step_time
+            dt = elapsed if elapsed > 0.0 else 0.0
         self._last_step_time = time_s
         self._events = []
         nav = self.navigation.state(time_s)

@@ -220,7 +220,8 @@ class GuidanceBase(ABC):
                 # speed the boat really makes within _STEADY_SPEED_TAU.
                 self._steady_speed = max(speed, self.seamanship.close_hauled_speed(tws))
             else:
-                gain = min(1.0, dt / _STEADY_SPEED_TAU)
+                gain = dt / _STEADY_SPEED_TAU
+                gain = gain if gain < 1.0 else 1.0      # min(1, dt / tau), as a comparison
                 self._steady_speed += gain * (speed - self._steady_speed)
             # Only once a due tack has waited TACK_STEADY_WAIT (default 30 s): in a breeze
             # and a big sea the boat reaches the polar's tack speed between the waves, and fewer
@@ -310,7 +311,9 @@ class GuidanceBase(ABC):
                 return 0.0
         # abs(remainder(x, 2 pi)) is abs(wrap_angle(x)), without the call.
         turn = abs(math.remainder(following.path_angle - leg.path_angle, TWO_PI))
-        turn = max(turn, abs(math.remainder(following.path_angle - course, TWO_PI)))
+        turn_from_course = abs(math.remainder(following.path_angle - course, TWO_PI))
+        if turn_from_course > turn:                  # max(), as a comparison
+            turn = turn_from_course
         distance = speed / p.turn_rate * math.tan(0.5 * turn)
         return distance if distance < p.turn_anticipation_max else p.turn_anticipation_max
 

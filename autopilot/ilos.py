@@ -222,8 +222,9 @@ class CompositeILOS(GuidanceBase):
             # cone edge, or beyond it inside the hysteresis band, so that it still crosses the path.
             off_axis = wrap_angle(psi_r - wind_axis)
             near = -1 if off_axis > 0.0 else 1
-            near_half = (max(cone, abs(off_axis) + p.zigzag_min_crossing) if off_axis != 0.0
-                         else cone)
+            widened = abs(off_axis) + p.zigzag_min_crossing
+            # max(cone, widened) as a comparison (the builtin costs ten times as much).
+            near_half = widened if off_axis != 0.0 and widened > cone else cone
             half_plus = near_half if near == 1 else cone        # half angle of the zeta = +1 board
             half_minus = near_half if near == -1 else cone      # and of the zeta = -1 board
             # beta_s in (25)/(27) only in the printed course form (cone_on_heading off).
@@ -353,8 +354,9 @@ class CompositeILOS(GuidanceBase):
         # Only over the finish, the last d_c / tan(board half angle) of the leg: on a leg skewed
         # to the cone edge the near board crosses the path at a few degrees and its lay line
         # would narrow the corridor hundreds of metres out (a tack every board on the way).
+        narrower = half_minus if half_minus < half_plus else half_plus    # min(), compared
         if (not 0.0 < crossing < 0.5 * math.pi
-                or to_go * math.tan(min(half_plus, half_minus)) >= distance):
+                or to_go * math.tan(narrower) >= distance):
             return distance
         floor = FINISH_FLOOR_FRACTION * path.target_radius
         return min(distance, max(floor, to_go * math.tan(crossing)))
@@ -401,10 +403,12 @@ class CompositeILOS(GuidanceBase):
         # zigzag's VMG, not what the boat can sail, and at its edge a broad reach could not
         # correct a cross-track error toward the run (10 m off in 14 m/s, wind 30 deg off the run).
         upwind = upwind_heading(psi_tw)
-        for index, (axis, cone) in enumerate(((upwind, p.no_go_angle),
-                                              (psi_tw, min(p.dead_run_angle,
-                                                           p.run_clamp_angle)))):
-            limit = min(cone, abs(_remainder(psi_r - axis, TWO_PI)))
+        # min() as comparisons (the builtin costs ten times as much with two arguments).
+        run_cone = (p.run_clamp_angle if p.run_clamp_angle < p.dead_run_angle
+                    else p.dead_run_angle)
+        for index, (axis, cone) in enumerate(((upwind, p.no_go_angle), (psi_tw, run_cone))):
+            leg_off = abs(_remainder(psi_r - axis, TWO_PI))
+            limit = leg_off if leg_off < cone else cone
             clamped = heading_ref if p.cone_on_heading else course
             if abs(_remainder(clamped - axis, TWO_PI)) >= limit:
                 self._clamp_side[index] = 0
