@@ -11,7 +11,7 @@ from abc import ABC, abstractmethod
 
 from autopilot.guidance import (_STEADY_SPEED_TAU, _TACK_SPEED_HYSTERESIS, GuidanceParams,
                                 classify_leg_zone, true_wind_toward)
-from autopilot.path import PathTracker, as_waypoint, wrap_angle
+from autopilot.path import DEGENERATE_LEG_LENGTH_M, PathTracker, as_waypoint, wrap_angle
 from autopilot.polar import SpeedPolar
 from autopilot.seamanship import Seamanship
 from autopilot.types import GuidanceOutput, NavState
@@ -301,12 +301,15 @@ class GuidanceBase(ABC):
                 or path.leg_index + 1 >= len(path.legs):
             return 0.0
         leg, following = path.legs[path.leg_index], path.legs[path.leg_index + 1]
-        if following.degenerate or leg.degenerate:
+        # Leg.degenerate inline (every step).
+        if following.length < DEGENERATE_LEG_LENGTH_M or leg.length < DEGENERATE_LEG_LENGTH_M:
             return 0.0
         if self._wind_zone.valid:
+            # The cones as locals, not unpacked into the call (*args costs a call's worth).
+            upwind_cone, downwind_cone = self._zone_cones()
             zone = classify_leg_zone(following.path_angle,
                                      true_wind_toward(self._wind_zone.direction),
-                                     *self._zone_cones())
+                                     upwind_cone, downwind_cone)
             if zone != "crosswind":
                 return 0.0
         # abs(remainder(x, 2 pi)) is abs(wrap_angle(x)), without the call.
@@ -326,19 +329,21 @@ class GuidanceBase(ABC):
     def _output(self, heading_ref: float, zone: str, tack_side: int, events: list,
                 psi_tw: float) -> GuidanceOutput:
         path = self._path
+        leg_index = path.leg_index
         # By position, in the fields' order (the name as a comment where the value's differs):
         # a call with 18 keywords costs as much again as building the record (CPython 3.11).
+        # PathTracker.leg and target_index inline.
         return GuidanceOutput(
             heading_ref,
             self._rate.rate,                    # heading_ref_rate
             zone,
             path.cross_track_error,
             path.along_track_error,
-            path.leg.path_angle,
+            path.legs[leg_index].path_angle,
             path.speed_ref,
             self._set_speed,
-            path.leg_index,
-            path.target_index,
+            leg_index,
+            leg_index + 1,                      # target_index
             path.distance_to_target,
             path.bearing_to_target,
             tack_side,

@@ -181,15 +181,16 @@ class CompositeILOS(GuidanceBase):
             self._clamp_side = [0, 0]
             self._turn_watch = None
         path = self._path
-        leg = path.leg
+        leg = path.legs[path.leg_index]         # PathTracker.leg inline
         psi_r = leg.path_angle
         y_e = path.cross_track_error
 
         # Zone of the leg (notes 1, 9), on the slowly filtered wind.
         previous = self._zone
         if self._wind_zone.valid:
+            upwind_cone, downwind_cone = self._zone_cones()    # locals: *args costs a call
             zone = classify_leg_zone(psi_r, true_wind_toward(self._wind_zone.direction),
-                                     *self._zone_cones(), p.zone_margin,
+                                     upwind_cone, downwind_cone, p.zone_margin,
                                      previous if self._zone_from_wind else None)
             self._zone_from_wind = True
         else:
