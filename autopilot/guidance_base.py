@@ -11,7 +11,7 @@ from abc import ABC, abstractmethod
 
 from autopilot.guidance import (_STEADY_SPEED_TAU, _TACK_SPEED_HYSTERESIS, GuidanceParams,
                                 classify_leg_zone, true_wind_toward)
-from autopilot.path import PathTracker, as_waypoint, wrap_angle
+from autopilot.path import DEGENERATE_LEG_LENGTH_M, PathTracker, as_waypoint, wrap_angle
 from autopilot.polar import SpeedPolar
 from autopilot.seamanship import Seamanship
 from autopilot.types import GuidanceOutput, NavState
@@ -220,7 +220,8 @@ class GuidanceBase(ABC):
                 # speed the boat really makes within _STEADY_SPEED_TAU.
                 self._steady_speed = max(speed, self.seamanship.close_hauled_speed(tws))
             else:
-                gain = min(1.0, dt / _STEADY_SPEED_TAU)
+                gain = dt / _STEADY_SPEED_TAU
+                gain = gain if gain < 1.0 else 1.0      # min(1, dt / tau), as a comparison
                 self._steady_speed += gain * (speed - self._steady_speed)
             # Only once a due tack has waited TACK_STEADY_WAIT (default 30 s): in a breeze
             # and a big sea the boat reaches the polar's tack speed between the waves, and fewer
@@ -300,17 +301,22 @@ class GuidanceBase(ABC):
                 or path.leg_index + 1 >= len(path.legs):
             return 0.0
         leg, following = path.legs[path.leg_index], path.legs[path.leg_index + 1]
-        if following.degenerate or leg.degenerate:
+        # Leg.degenerate inline (every step).
+        if following.length < DEGENERATE_LEG_LENGTH_M or leg.length < DEGENERATE_LEG_LENGTH_M:
             return 0.0
         if self._wind_zone.valid:
+            # The cones as locals, not unpacked into the call (*args costs a call's worth).
+            upwind_cone, downwind_cone = self._zone_cones()
             zone = classify_leg_zone(following.path_angle,
                                      true_wind_toward(self._wind_zone.direction),
-                                     *self._zone_cones())
+                                     upwind_cone, downwind_cone)
             if zone != "crosswind":
                 return 0.0
         # abs(remainder(x, 2 pi)) is abs(wrap_angle(x)), without the call.
         turn = abs(math.remainder(following.path_angle - leg.path_angle, TWO_PI))
-        turn = max(turn, abs(math.remainder(following.path_angle - course, TWO_PI)))
+        turn_from_course = abs(math.remainder(following.path_angle - course, TWO_PI))
+        if turn_from_course > turn:                  # max(), as a comparison
+            turn = turn_from_course
         distance = speed / p.turn_rate * math.tan(0.5 * turn)
         return distance if distance < p.turn_anticipation_max else p.turn_anticipation_max
 
@@ -323,23 +329,27 @@ class GuidanceBase(ABC):
     def _output(self, heading_ref: float, zone: str, tack_side: int, events: list,
                 psi_tw: float) -> GuidanceOutput:
         path = self._path
+        leg_index = path.leg_index
+        # By position, in the fields' order (the name as a comment where the value's differs):
+        # a call with 18 keywords costs as much again as building the record (CPython 3.11).
+        # PathTracker.leg and target_index inline.
         return GuidanceOutput(
-            heading_ref=heading_ref,
-            heading_ref_rate=self._rate.rate,
-            zone=zone,
-            cross_track_error=path.cross_track_error,
-            along_track_error=path.along_track_error,
-            path_angle=path.leg.path_angle,
-            speed_ref=path.speed_ref,
-            set_speed=self._set_speed,
-            leg_index=path.leg_index,
-            target_index=path.target_index,
-            distance_to_target=path.distance_to_target,
-            bearing_to_target=path.bearing_to_target,
-            tack_side=tack_side,
-            true_wind_toward=psi_tw,
-            events=tuple(events),
-            mission_complete=path.complete,
-            sail_ease=self._sail_ease,
-            recovery=self.seamanship.state,
+            heading_ref,
+            self._rate.rate,                    # heading_ref_rate
+            zone,
+            path.cross_track_error,
+            path.along_track_error,
+            path.legs[leg_index].path_angle,
+            path.speed_ref,
+            self._set_speed,
+            leg_index,
+            leg_index + 1,                      # target_index
+            path.distance_to_target,
+            path.bearing_to_target,
+            tack_side,
+            psi_tw,                             # true_wind_toward
+            tuple(events),
+            path.complete,                      # mission_complete
+            self._sail_ease,
+            self.seamanship.state,              # recovery
         )

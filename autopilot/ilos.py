@@ -181,15 +181,16 @@ class CompositeILOS(GuidanceBase):
             self._clamp_side = [0, 0]
             self._turn_watch = None
         path = self._path
-        leg = path.leg
+        leg = path.legs[path.leg_index]         # PathTracker.leg inline
         psi_r = leg.path_angle
         y_e = path.cross_track_error
 
         # Zone of the leg (notes 1, 9), on the slowly filtered wind.
         previous = self._zone
         if self._wind_zone.valid:
+            upwind_cone, downwind_cone = self._zone_cones()    # locals: *args costs a call
             zone = classify_leg_zone(psi_r, true_wind_toward(self._wind_zone.direction),
-                                     *self._zone_cones(), p.zone_margin,
+                                     upwind_cone, downwind_cone, p.zone_margin,
                                      previous if self._zone_from_wind else None)
             self._zone_from_wind = True
         else:
@@ -222,8 +223,9 @@ class CompositeILOS(GuidanceBase):
             # cone edge, or beyond it inside the hysteresis band, so that it still crosses the path.
             off_axis = wrap_angle(psi_r - wind_axis)
             near = -1 if off_axis > 0.0 else 1
-            near_half = (max(cone, abs(off_axis) + p.zigzag_min_crossing) if off_axis != 0.0
-                         else cone)
+            widened = abs(off_axis) + p.zigzag_min_crossing
+            # max(cone, widened) as a comparison (the builtin costs ten times as much).
+            near_half = widened if off_axis != 0.0 and widened > cone else cone
             half_plus = near_half if near == 1 else cone        # half angle of the zeta = +1 board
             half_minus = near_half if near == -1 else cone      # and of the zeta = -1 board
             # beta_s in (25)/(27) only in the printed course form (cone_on_heading off).
@@ -353,8 +355,9 @@ class CompositeILOS(GuidanceBase):
         # Only over the finish, the last d_c / tan(board half angle) of the leg: on a leg skewed
         # to the cone edge the near board crosses the path at a few degrees and its lay line
         # would narrow the corridor hundreds of metres out (a tack every board on the way).
+        narrower = half_minus if half_minus < half_plus else half_plus    # min(), compared
         if (not 0.0 < crossing < 0.5 * math.pi
-                or to_go * math.tan(min(half_plus, half_minus)) >= distance):
+                or to_go * math.tan(narrower) >= distance):
             return distance
         floor = FINISH_FLOOR_FRACTION * path.target_radius
         return min(distance, max(floor, to_go * math.tan(crossing)))
@@ -407,10 +410,12 @@ class CompositeILOS(GuidanceBase):
         # 3: 1 m/s at 45 deg; docs/seamanship.md#boards-at-the-polars-best-vmg-angle).
         no_go = (p.no_go_angle if self._board_tws is None
                  else self.seamanship.zigzag_board_angle(self._board_tws))
-        for index, (axis, cone) in enumerate(((upwind, no_go),
-                                              (psi_tw, min(p.dead_run_angle,
-                                                           p.run_clamp_angle)))):
-            limit = min(cone, abs(_remainder(psi_r - axis, TWO_PI)))
+        # min() as comparisons (the builtin costs ten times as much with two arguments).
+        run_cone = (p.run_clamp_angle if p.run_clamp_angle < p.dead_run_angle
+                    else p.dead_run_angle)
+        for index, (axis, cone) in enumerate(((upwind, no_go), (psi_tw, run_cone))):
+            leg_off = abs(_remainder(psi_r - axis, TWO_PI))
+            limit = leg_off if leg_off < cone else cone
             clamped = heading_ref if p.cone_on_heading else course
             if abs(_remainder(clamped - axis, TWO_PI)) >= limit:
                 self._clamp_side[index] = 0
