@@ -73,6 +73,8 @@ class NavState:
     """The navigation state estimated from the measurements alone.
 
     Guidance and control read only this record, never the plant's true state.
+    ``autopilot.navigation`` builds it by position, so the field order is part of the contract
+    (tests/test_fast_paths.py checks it).
     """
 
     time_s: float
@@ -100,7 +102,11 @@ class NavState:
 @stored_at_once
 @dataclass(frozen=True)
 class GuidanceOutput:
-    """What the guidance law hands to the controllers (paper Eqs. 14-27, 31)."""
+    """What the guidance law hands to the controllers (paper Eqs. 14-27, 31).
+
+    ``autopilot.guidance_base`` builds it by position: the field order is part of the contract
+    (tests/test_fast_paths.py checks it).
+    """
 
     heading_ref: float           # psi_d, rad
     heading_ref_rate: float      # d(psi_d)/dt, rad/s

@@ -295,3 +295,19 @@ def test_records_stored_at_once_are_the_dataclass_records(cls, values):
         setattr(positional, record_fields[0].name, 2.0)
     with pytest.raises(TypeError):
         cls(*values, 0.0)
+
+
+def test_records_built_by_position_have_the_field_order_their_builders_assume():
+    """navigation.state and the guidance output build NavState and GuidanceOutput by position
+    (a call with 18-20 keywords costs as much again as the record): a reordered or inserted
+    field must fail here, not silently swap two values."""
+    from autopilot.types import GuidanceOutput, NavState
+    assert [f.name for f in dataclasses.fields(NavState)] == [
+        "time_s", "north", "east", "heading", "heel", "roll_rate", "yaw_rate", "surge", "sway",
+        "sog", "cog", "sideslip", "apparent_wind_speed", "apparent_wind_angle",
+        "true_wind_speed", "true_wind_from", "gps_age_s", "ahrs_age_s", "wind_age_s", "valid"]
+    assert [f.name for f in dataclasses.fields(GuidanceOutput)] == [
+        "heading_ref", "heading_ref_rate", "zone", "cross_track_error", "along_track_error",
+        "path_angle", "speed_ref", "set_speed", "leg_index", "target_index",
+        "distance_to_target", "bearing_to_target", "tack_side", "true_wind_toward", "events",
+        "mission_complete", "sail_ease", "recovery"]
