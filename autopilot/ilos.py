@@ -407,7 +407,7 @@ class CompositeILOS(GuidanceBase):
         # The upwind edge is the zigzag boards' angle (theta_max, or the polar's best VMG angle
         # where wider, plus the footing in a seaway): a leg whose line lies upwind of the boat
         # is joined on the board a beat would sail, not pinched at theta_max (4 m/s, sea state
-        # 3: 1 m/s at 45 deg; docs/seamanship.md#boards-at-the-polars-best-vmg-angle).
+        # 3: 1 m/s at 45 deg; docs/seamanship.md#vmg-boards).
         no_go = (p.no_go_angle if self._board_tws is None
                  else self.seamanship.zigzag_board_angle(self._board_tws))
         # min() as comparisons (the builtin costs ten times as much with two arguments).
