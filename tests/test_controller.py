@@ -650,16 +650,14 @@ def test_rudder_uses_the_servos_full_range_only_while_bearing_away_slowly_or_in_
     params = PaperControllerParams()
     bound = math.pi / (2.0 * params.lift.rudder_eps2)
     assert bound < params.rudder_max
-    nav = make_nav(surge=1.0, sway=0.0, sog=1.0, heading=0.0, apparent_wind_angle=-10.0 * DEG,
-                   apparent_wind_speed=9.0, true_wind_from=0.0)
     for ease, recovery, expect in ((0.0, "sailing", bound), (0.5, "sailing", params.rudder_max),
                                    (0.5, "building", bound),
                                    (1.0, "irons", params.rudder_max), (0.0, "building", bound)):
-        guidance = make_guidance(heading_ref=80.0 * DEG, sail_ease=ease, recovery=recovery)
-        out = PaperController().step(nav, guidance, 0.1)
-        assert out.rudder == pytest.approx(expect, abs=1e-9), (ease, recovery)
-        mirrored = PaperController().step(
-            make_nav(surge=1.0, sway=0.0, sog=1.0, heading=0.0, apparent_wind_angle=10.0 * DEG,
-                     apparent_wind_speed=9.0, true_wind_from=0.0),
-            make_guidance(heading_ref=-80.0 * DEG, sail_ease=ease, recovery=recovery), 0.1)
-        assert mirrored.rudder == pytest.approx(-expect, abs=1e-9), (ease, recovery)
+        for sign in (1.0, -1.0):                # bearing away to starboard, and mirrored
+            nav = make_nav(surge=1.0, sway=0.0, sog=1.0, heading=0.0,
+                           apparent_wind_angle=-sign * 10.0 * DEG, apparent_wind_speed=9.0,
+                           true_wind_from=0.0)
+            guidance = make_guidance(heading_ref=sign * 80.0 * DEG, sail_ease=ease,
+                                     recovery=recovery)
+            out = PaperController().step(nav, guidance, 0.1)
+            assert out.rudder == pytest.approx(sign * expect, abs=1e-9), (ease, recovery, sign)
